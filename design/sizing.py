@@ -1,0 +1,695 @@
+"""Sizing: the least loop bandwidth and interface stiffness that meet a pointing requirement.
+
+A *sizing problem* is a function ``build(bandwidth_hz, p) -> (plant, loop)``
+that returns, for a design, a plant (``control.StateSpace`` with named
+signals) and a :class:`design.loops.PointingLoop`; ``p`` is the dimensionless
+factor on the stiffness of the compliant interface being sized (``p = 1`` the
+reference interface; the caller converts it to N*m/rad and Hz). A crew-motion
+type force profile drives three named plant inputs, the pointing error is the
+Euclidean norm of named plant outputs (rad), and the requirement bounds its
+peak or its windowed RPE (:mod:`design.metrics`). A design is *feasible*
+when, in this order,
+
+1. the closed loop is stable (eigenvalues of the closed-loop state matrix,
+   the structural free eigenvalues at the origin discounted);
+2. the error meets the requirement (exact FOH response,
+   :func:`design.timeresponse.simulate_profile`);
+3. every margin floor holds at every loop-break point (each channel broken at
+   its actuator input and at its sensor output with the other channels
+   closed, :func:`design.margins.loop_margins`): gain margin (two-sided: the
+   smaller of the upward and downward gain factor that destabilises, dB),
+   phase margin (deg) and balanced disk margin ``alpha``.
+
+Method ("nested bisection"). The bandwidth is sized first, with the interface
+at the stiff end of its range (the least bandwidth for which some stiffness
+in the range works, provided stiffening never hurts at the stiff end); then the
+stiffness is sized at that bandwidth. Each one-dimensional search is a
+geometric sweep of the range, keeping the last failing sample, followed by
+geometric bisection of the bracket above it to the relative width ``rtol``;
+so the answer is the least value above which every sampled value is feasible
+(unstable bands inside the range are stepped over, not mistaken for the
+answer). Margins cost far more than an eigenvalue problem and a simulation, so
+a search first finds the boundary of stability and the requirement, then checks
+the margins there; only when they fail does it search again, with all
+constraints, above that point. The constraint that fails at the lower end of
+the final bracket is the *binding* one.
+
+Every answer is re-verified by :func:`reference_check`, which rebuilds the
+closed loop with python-control (``feedback``, ``poles``,
+``forced_response`` on a finer uniform grid), independent of the code that
+searched, at the answer and 2 % below it in bandwidth and in stiffness.
+Sensitivities ``d log(answer) / d log(parameter)`` are one-sided differences
+over a relative step ``step`` of the caller's named parameters: the problem is
+rebuilt with the parameter scaled and re-sized from a bracket around the
+nominal answer; the margins enter the re-sizing only when they bound the
+nominal answer (the sensitivity is that of the answer under its binding
+constraint).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+
+import control
+import numpy as np
+import scipy.optimize
+
+from .disturbance import CrewMotionProfile
+from .loops import PointingLoop, closed_loop_matrices, free_eigenvalue_count, loop_transfer
+from .lti import spectral_abscissa
+from .margins import loop_margins
+from .metrics import RAD_PER_ARCSEC, pointing_metrics
+
+Builder = Callable[[float, float], tuple[control.StateSpace, PointingLoop]]
+METRICS = ("peak", "rpe")
+STABILITY, REQUIREMENT = "stability", "requirement"
+GAIN, PHASE, DISK = "gain margin", "phase margin", "disk margin"
+RANGE_FLOOR = "none (feasible down to the search floor)"
+METHOD = ("nested bisection: least bandwidth with the interface at the stiff end of its range, "
+          "then least stiffness at that bandwidth; geometric sweep + bisection per axis, margins "
+          "checked at the stability/requirement boundary and searched only when they fail")
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """A force profile on three named plant inputs; the error is the norm of ``error_outputs``.
+
+    ``t_end_s`` and ``dt_s`` (s) set the simulated record; the error outputs
+    are in rad.
+    """
+
+    profile: CrewMotionProfile
+    inputs: tuple[str, str, str]
+    error_outputs: tuple[str, ...]
+    t_end_s: float = 30.0
+    dt_s: float = 0.01
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """Bound ``limit_rad`` on the error's ``metric``: "peak", or "rpe" over ``window_s`` (s)."""
+
+    limit_rad: float
+    metric: str = "peak"
+    window_s: float = 10.0
+
+    def __post_init__(self):
+        if self.metric not in METRICS:
+            raise ValueError(f"metric must be one of {METRICS}, got {self.metric!r}")
+        if not self.limit_rad > 0:
+            raise ValueError(f"the requirement must be > 0 rad, got {self.limit_rad}")
+
+    def value(self, t: np.ndarray, e: np.ndarray) -> float:
+        """The metric (rad) of the error record ``e`` (N, k) on ``t`` (s)."""
+        if self.metric == "peak":
+            return float(np.max(np.linalg.norm(e, axis=1)))
+        return pointing_metrics(t, e, self.window_s).rpe_rad
+
+    def describe(self) -> str:
+        text = f"{self.limit_rad / RAD_PER_ARCSEC:g} arcsec {self.metric}"
+        return text + (f" over {self.window_s:g} s" if self.metric == "rpe" else "")
+
+
+@dataclass(frozen=True)
+class MarginFloors:
+    """Margin floors (dB, deg, disk alpha) and the loop-break points they apply to."""
+
+    gain_margin_db: float = 6.0
+    phase_margin_deg: float = 30.0
+    disk_margin: float = 0.5
+    break_points: tuple[str, ...] = ("actuator", "sensor")
+
+
+@dataclass(frozen=True)
+class SizingProblem:
+    """What to size: the design builder, disturbance, requirement, search ranges and floors.
+
+    ``stiffness_range`` is None when no compliant interface is sized (``build``
+    then ignores p). ``floors`` None checks no margin.
+    """
+
+    build: Builder
+    disturbance: Disturbance
+    requirement: Requirement
+    bandwidth_range_hz: tuple[float, float]
+    stiffness_range: tuple[float, float] | None = None
+    floors: MarginFloors | None = field(default_factory=MarginFloors)
+    n_grid: int = 8
+    rtol: float = 1e-3
+
+    @property
+    def stiff_end(self) -> float:
+        return self.stiffness_range[1] if self.stiffness_range else 1.0
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Worst margins over every channel and break point; ``rows`` one dict per loop break."""
+
+    gain_margin_db: float
+    phase_margin_deg: float
+    disk_margin: float
+    rows: tuple[dict, ...]
+
+    def failed(self, floors: MarginFloors) -> str | None:
+        """The first floor that does not hold, or None."""
+        if not self.gain_margin_db >= floors.gain_margin_db:
+            return GAIN
+        if not self.phase_margin_deg >= floors.phase_margin_deg:
+            return PHASE
+        if not self.disk_margin >= floors.disk_margin:
+            return DISK
+        return None
+
+    def to_dict(self) -> dict:
+        return {"gain_margin_db": self.gain_margin_db, "phase_margin_deg": self.phase_margin_deg,
+                "disk_margin": self.disk_margin, "loop_breaks": list(self.rows)}
+
+
+def _grid_margins(L, n_rigid: int, n_log: int = 300) -> tuple[float, float, float]:
+    """Two-sided gain margin (dB), phase margin (deg) and balanced disk alpha of a SISO loop.
+
+    The search's fast path: ``L(jw)`` on :meth:`SisoResponse.default_grid`
+    with ``n_log`` log points (clustered at every lightly damped root), gain
+    and phase crossovers interpolated linearly in log w between grid points,
+    the disk margin from the largest grid values of ``|S - 1/2|``, refined by
+    bounded scalar optimisation. The reported margins are :func:`loop_margins`' (exact
+    crossings); the search re-checks its answer with them.
+    """
+    from .freqresp import SisoResponse, siso_abcd
+    from .locus import closed_loop_matrix
+    from .lti import flexible_eigenvalues
+
+    A, B, C, D = siso_abcd(L, "sizing margins")
+    A_cl = closed_loop_matrix(A, B, C, D)
+    cl_poles = flexible_eigenvalues(np.linalg.eigvals(A_cl), n_rigid, A_cl)
+    if not np.max(cl_poles.real, initial=-np.inf) < 0:
+        return -math.inf, 0.0, 0.0
+    resp = SisoResponse((A, B, C, D))
+    w = resp.default_grid(cl_poles, n_log=n_log)
+    Lw = resp(w)
+    lw, mag = np.log(w), np.abs(Lw)
+    logm = np.log(np.where(mag > 0, mag, np.finfo(float).tiny))
+    pm = math.inf
+    for i in np.flatnonzero(np.sign(logm[:-1]) != np.sign(logm[1:])):
+        t = logm[i] / (logm[i] - logm[i + 1])
+        value = Lw[i] * (1 - t) + Lw[i + 1] * t
+        pm = min(pm, abs(180.0 - abs(math.degrees(np.angle(value)))))
+    up, down = math.inf, math.inf  # dB to the nearest phase crossover above / below |L| = 1
+    im = Lw.imag
+    for i in np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (Lw.real[:-1] < 0)):
+        t = im[i] / (im[i] - im[i + 1])
+        value = Lw[i].real * (1 - t) + Lw[i + 1].real * t
+        if value < 0:
+            db = -20 * math.log10(-value)
+            up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
+    if not resp.pole_at_origin and resp.at(0.0).real < 0:
+        db = -20 * math.log10(-resp.at(0.0).real)
+        up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
+    disk = np.abs(1.0 / (1.0 + Lw) - 0.5)
+    peak = float(disk.max())
+    for i in np.argsort(disk)[::-1][:3]:
+        lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
+        res = scipy.optimize.minimize_scalar(
+            lambda x: -abs(1.0 / (1.0 + resp.at(x)) - 0.5), bounds=(lo, hi), method="bounded",
+            options={"xatol": 1e-7 * w[i]})
+        peak = max(peak, -float(res.fun))
+    return min(up, down), pm, 1.0 / peak
+
+
+def margins_of(plant: control.StateSpace, loop: PointingLoop,
+               break_points: Sequence[str] = ("actuator", "sensor"), *,
+               full: bool = True) -> Margins:
+    """Loop-at-a-time margins of every channel at every break point (dB, deg, alpha).
+
+    ``full``: :func:`design.margins.loop_margins` per loop break (the reported
+    margins); otherwise the search's fast path, :func:`_grid_margins`, at the
+    actuator break only: a channel broken at its sensor output, the others
+    closed, has the same scalar loop transfer as at its actuator input (the
+    same loop read at another point; ``tests/test_sizing.py`` checks it), so
+    the search does not compute it twice.
+    """
+    n_free = free_eigenvalue_count(plant, loop)
+    rows = []
+    for at in (break_points if full else break_points[:1]):
+        for i, channel in enumerate(loop.channels):
+            L = loop_transfer(plant, loop, at, i)
+            if full:
+                m = loop_margins(L, n_rigid=n_free, allow_unstable=True)
+                gm = min(m.gain_margin_db, -m.lower_gain_margin_db)
+                pm, alpha = abs(m.phase_margin_deg), m.disk.alpha
+            else:
+                gm, pm, alpha = _grid_margins(L, n_free)
+            rows.append({"break_point": at, "channel": channel.actuator_input
+                         if at == "actuator" else channel.sensor_output,
+                         "gain_margin_db": float(gm), "phase_margin_deg": float(pm),
+                         "disk_margin": float(alpha)})
+    return Margins(min(r["gain_margin_db"] for r in rows),
+                   min(r["phase_margin_deg"] for r in rows),
+                   min(r["disk_margin"] for r in rows), tuple(rows))
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One design: stability, error (rad; inf if unstable), margins if checked, first failure."""
+
+    bandwidth_hz: float
+    stiffness: float
+    abscissa_per_s: float
+    error_rad: float
+    margins: Margins | None
+    failed: str | None
+
+    @property
+    def feasible(self) -> bool:
+        return self.failed is None
+
+    def slack(self, problem: SizingProblem) -> float:
+        """Signed distance to the constraints checked: >= 0 feasible, < 0 not.
+
+        Unstable: -1 less the abscissa (1/s); requirement: ``log(limit/error)``;
+        margins: the smallest of ``(gm - floor)/6 dB``, ``(pm - floor)/30 deg``
+        and ``(alpha - floor)/0.5``. Continuous where one constraint decides.
+        """
+        if self.failed == STABILITY:
+            return -1.0 - min(self.abscissa_per_s, 1e6)
+        req = (math.log(problem.requirement.limit_rad / self.error_rad)
+               if math.isfinite(self.error_rad) else 1.0)
+        if self.failed == REQUIREMENT or self.margins is None:
+            return req
+        f, m = problem.floors, self.margins
+        return min((m.gain_margin_db - f.gain_margin_db) / 6.0,
+                   (m.phase_margin_deg - f.phase_margin_deg) / 30.0,
+                   (m.disk_margin - f.disk_margin) / 0.5)
+
+
+def evaluate(problem: SizingProblem, bandwidth_hz: float, stiffness: float,
+             with_margins: bool = True, full: bool = False,
+             requirement: bool = True) -> Evaluation:
+    """Stability, requirement and (when ``with_margins`` and floors are set) margins of a design.
+
+    ``full`` computes the margins with :func:`design.margins.loop_margins` (the
+    reported ones) instead of the search's fast grid path; ``requirement``
+    False skips the simulation (error NaN; the stiffness search).
+    """
+    plant, loop = problem.build(bandwidth_hz, stiffness)
+    A, B, C, D = closed_loop_matrices(plant, loop)
+    abscissa = spectral_abscissa(A, free_eigenvalue_count(plant, loop))
+    if not abscissa < 0:
+        return Evaluation(bandwidth_hz, stiffness, abscissa, math.inf, None, STABILITY)
+    if not requirement:
+        margins = None
+        if with_margins and problem.floors is not None:
+            margins = margins_of(plant, loop, problem.floors.break_points, full=full)
+        failed = margins.failed(problem.floors) if margins else None
+        return Evaluation(bandwidth_hz, stiffness, abscissa, math.nan, margins, failed)
+    dist = problem.disturbance
+    outputs = list(plant.output_labels)
+    rows = [outputs.index(name) for name in dist.error_outputs]
+    inputs = [list(plant.input_labels).index(name) for name in dist.inputs]
+    from .timeresponse import simulate_profile
+
+    r = simulate_profile((A, B, C[rows], D[rows]), dist.profile, dist.t_end_s, dist.dt_s, inputs)
+    error = problem.requirement.value(r.t, r.y)
+    failed = None if error <= problem.requirement.limit_rad else REQUIREMENT
+    margins = None
+    if failed is None and with_margins and problem.floors is not None:
+        margins = margins_of(plant, loop, problem.floors.break_points, full=full)
+        failed = margins.failed(problem.floors)
+    return Evaluation(bandwidth_hz, stiffness, abscissa, error, margins, failed)
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """A one-dimensional search: least feasible ``value`` and what fails just below it.
+
+    ``value`` is inf when even the top of the range fails (``below`` is then the
+    evaluation there); ``below`` is None when the whole sampled range is
+    feasible (``value`` is the range floor). ``samples`` are ``(x, failed)``.
+    """
+
+    value: float
+    at: Evaluation | None
+    below: Evaluation | None
+    samples: tuple[tuple[float, str | None], ...]
+
+    @property
+    def binding(self) -> str:
+        if self.below is None:
+            return RANGE_FLOOR
+        return self.below.failed
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.samples)
+
+
+def _threshold(ev: Callable[[float], Evaluation], problem: SizingProblem, lo: float,
+               hi: float, n_grid: int) -> Boundary:
+    """Least x in [lo, hi] above which every sample is feasible.
+
+    A geometric sweep keeps the last failing sample; Brent's method on the
+    evaluation's slack in log x (:meth:`Evaluation.slack`, a sign change over
+    the bracket) then shrinks the bracket, and geometric bisection finishes it
+    to the relative width ``problem.rtol`` if Brent's last samples did not.
+    """
+    import scipy.optimize
+
+    samples, seen = [], {}
+
+    def run(x):
+        e = ev(float(x))
+        samples.append((float(x), e.failed))
+        seen[float(x)] = e
+        return e
+
+    grid = np.geomspace(lo, hi, max(n_grid, 2))
+    evals = [run(x) for x in grid]
+    if not evals[-1].feasible:
+        return Boundary(math.inf, None, evals[-1], tuple(samples))
+    failing = [i for i, e in enumerate(evals) if not e.feasible]
+    if not failing:
+        return Boundary(float(grid[0]), evals[0], None, tuple(samples))
+    a, b = grid[failing[-1]], grid[failing[-1] + 1]
+    below, at = evals[failing[-1]], evals[failing[-1] + 1]
+    try:
+        scipy.optimize.brentq(lambda u: run(math.exp(u)).slack(problem), math.log(a),
+                              math.log(b), xtol=0.5 * problem.rtol, maxiter=40)
+    except (ValueError, RuntimeError):
+        pass  # no sign change of the slack (several constraints switch): bisection alone
+    for x in sorted((x for x in seen if a < x < b), reverse=True):
+        if not seen[x].feasible:
+            a, below = x, seen[x]
+            break
+        b, at = x, seen[x]
+    while b / a > 1 + problem.rtol:
+        mid = math.sqrt(a * b)
+        e = run(mid)
+        if e.feasible:
+            b, at = mid, e
+        else:
+            a, below = mid, e
+    return Boundary(float(b), at, below, tuple(samples))
+
+
+def _boundary(ev: Callable[[float, bool], Evaluation], lo: float, hi: float,
+              problem: SizingProblem, margins: bool) -> Boundary:
+    """Stability/requirement boundary, then (if ``margins``) the margin floors above it."""
+    first = _threshold(lambda x: ev(x, False), problem, lo, hi, problem.n_grid)
+    if not margins or problem.floors is None or not math.isfinite(first.value):
+        return first
+    at = ev(first.value, True)
+    if at.feasible:
+        return replace(first, at=at)
+    second = _threshold(lambda x: ev(x, True), problem, first.value, hi,
+                        max(2, problem.n_grid // 2))
+    return replace(second, samples=first.samples + second.samples)
+
+
+@dataclass(frozen=True)
+class CheckPoint:
+    """One design re-checked by the python-control route (error in rad, abscissa in 1/s)."""
+
+    label: str
+    bandwidth_hz: float
+    stiffness: float
+    stable: bool
+    abscissa_per_s: float
+    error_rad: float
+    meets_requirement: bool
+    margin_failed: str | None
+
+    @property
+    def fails(self) -> bool:
+        return not (self.stable and self.meets_requirement) or self.margin_failed is not None
+
+    def to_dict(self) -> dict:
+        return {"label": self.label, "bandwidth_hz": self.bandwidth_hz,
+                "stiffness_factor": self.stiffness, "stable": self.stable,
+                "abscissa_per_s": self.abscissa_per_s,
+                "error_arcsec": self.error_rad / RAD_PER_ARCSEC,
+                "meets_requirement": self.meets_requirement,
+                "margin_failed": self.margin_failed or "", "fails": self.fails}
+
+
+def reference_closed_loop(plant: control.StateSpace, loop: PointingLoop) -> control.StateSpace:
+    """Closed loop by python-control: ``feedback(plant, K)`` with K the channels' chains.
+
+    K maps every plant output to every plant input (zero outside the loop
+    channels), so the result keeps every plant input and output.
+    """
+    chains = control.append(*[control.ss(*c.chain()) for c in loop.channels])
+    outs, ins = list(plant.output_labels), list(plant.input_labels)
+    sel_y = np.zeros((len(loop.channels), len(outs)))
+    sel_u = np.zeros((len(ins), len(loop.channels)))
+    for i, c in enumerate(loop.channels):
+        sel_y[i, outs.index(c.sensor_output)] = 1.0
+        sel_u[ins.index(c.actuator_input), i] = 1.0
+    K = control.ss(chains.A, chains.B @ sel_y, sel_u @ chains.C, sel_u @ chains.D @ sel_y)
+    return control.feedback(plant, K, sign=-1)
+
+
+def reference_error(problem: SizingProblem, plant: control.StateSpace,
+                    closed: control.StateSpace, oversample: int = 4) -> float:
+    """Requirement metric (rad) from ``control.forced_response`` on a uniform grid.
+
+    The grid step is ``dt_s / oversample``; the force is sampled on it (its jumps
+    fall between samples, a difference of order the step from the exact response).
+    ``closed`` has the inputs and outputs of ``plant``, in its order.
+    """
+    dist = problem.disturbance
+    ins, outs = list(plant.input_labels), list(plant.output_labels)
+    cols = [ins.index(n) for n in dist.inputs]
+    rows = [outs.index(n) for n in dist.error_outputs]
+    sub = control.ss(closed.A, closed.B[:, cols], closed.C[rows], closed.D[np.ix_(rows, cols)])
+    step = dist.dt_s / oversample
+    t = np.arange(int(round(dist.t_end_s / step)) + 1) * step
+    u = np.outer(np.asarray(dist.profile.direction), dist.profile.force(t))
+    y = np.atleast_2d(control.forced_response(sub, T=t, U=u).outputs)
+    keep = slice(None, None, oversample)
+    return problem.requirement.value(t[keep], y.T[keep])
+
+
+def reference_check(problem: SizingProblem, label: str, bandwidth_hz: float, stiffness: float,
+                    margins: bool, tolerance: float = 5e-3) -> CheckPoint:
+    """Re-check a design by python-control: poles, forced response, and margins if asked.
+
+    The requirement counts as met within ``tolerance`` (relative), the
+    resolution of the finer uniform grid against the exact response.
+    """
+    plant, loop = problem.build(bandwidth_hz, stiffness)
+    closed = reference_closed_loop(plant, loop)
+    poles = np.asarray(control.poles(closed))
+    n_free = free_eigenvalue_count(plant, loop)
+    flexible = poles[np.argsort(np.abs(poles))][n_free:]
+    abscissa = float(np.max(flexible.real))
+    stable = abscissa < 0
+    error = reference_error(problem, plant, closed) if stable else math.inf
+    meets = error <= problem.requirement.limit_rad * (1 + tolerance)
+    failed = None
+    if margins and stable and problem.floors is not None:
+        failed = margins_of(plant, loop, problem.floors.break_points).failed(problem.floors)
+    return CheckPoint(label, bandwidth_hz, stiffness, bool(stable), abscissa, error, bool(meets),
+                      failed)
+
+
+@dataclass(frozen=True)
+class Verification:
+    """The answer and the designs 2 % below it, each re-checked; ``confirmed`` when consistent."""
+
+    points: tuple[CheckPoint, ...]
+    confirmed: bool
+    note: str
+
+    def to_dict(self) -> dict:
+        return {"confirmed": self.confirmed, "note": self.note,
+                "points": [p.to_dict() for p in self.points]}
+
+
+@dataclass(frozen=True)
+class SizingResult:
+    """The sized design and how it was found; see the module docstring.
+
+    ``bandwidth_hz`` and ``stiffness`` are the design point (inf when no
+    design in the ranges is feasible); ``binding`` names, per axis, the
+    constraint that fails just below the answer; ``sensitivities`` maps
+    ``parameter -> {"bandwidth": d log f / d log x, "stiffness": d log p / d log x}``.
+    """
+
+    bandwidth_hz: float
+    stiffness: float
+    feasible: bool
+    bandwidth_binding: str
+    stiffness_binding: str
+    error_rad: float
+    margins: Margins | None
+    method: str
+    requirement: Requirement
+    verification: Verification | None
+    sensitivities: dict[str, dict[str, float]]
+    evaluations: int
+    seconds: float
+    infeasible_reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {"bandwidth_hz": self.bandwidth_hz, "stiffness_factor": self.stiffness,
+                "feasible": self.feasible, "bandwidth_binding": self.bandwidth_binding,
+                "stiffness_binding": self.stiffness_binding,
+                "error_arcsec": self.error_rad / RAD_PER_ARCSEC,
+                "requirement": self.requirement.describe(),
+                "margins": self.margins.to_dict() if self.margins else None,
+                "method": self.method,
+                "verification": self.verification.to_dict() if self.verification else None,
+                "sensitivities": self.sensitivities, "evaluations": self.evaluations,
+                "infeasible_reason": self.infeasible_reason}
+
+
+@dataclass(frozen=True)
+class _Point:
+    bandwidth: Boundary
+    stiffness: Boundary | None
+    iterations: int = 1
+
+    @property
+    def design(self) -> tuple[float, float]:
+        return self.bandwidth.value, (self.stiffness.value if self.stiffness else math.nan)
+
+
+def _solve(problem: SizingProblem, margins: tuple[bool, bool] = (True, True),
+           near: tuple[float, float] | None = None, spread: float = 1.15,
+           max_iterations: int = 8) -> _Point:
+    """Alternate the two searches until the stiffness settles (module docstring).
+
+    ``near`` = (f, p) starts from stiffness p and searches ``[x/spread, x*spread]``
+    first on each axis (falling back to the whole range).
+    """
+    def axis(ev, rng, x, use_margins):
+        if x is not None:
+            narrow = (max(rng[0], x / spread), min(rng[1], x * spread))
+            b = _boundary(ev, *narrow, replace(problem, n_grid=3), use_margins)
+            if math.isfinite(b.value) and b.below is not None:
+                return b
+        return _boundary(ev, *rng, problem, use_margins)
+
+    p = near[1] if near and problem.stiffness_range else problem.stiff_end
+    f_hint = near[0] if near else None
+    for k in range(1, max_iterations + 1):
+        bw = axis(lambda f, m, p=p: evaluate(problem, f, p, m), problem.bandwidth_range_hz,
+                  f_hint, margins[0])
+        if not math.isfinite(bw.value) or problem.stiffness_range is None:
+            return _Point(bw, None, k)
+        f = bw.value
+        st = axis(lambda q, m, f=f: evaluate(problem, f, q, m, requirement=False),
+                  problem.stiffness_range, p if k > 1 or near else None, margins[1])
+        if not math.isfinite(st.value):
+            return _Point(bw, st, k)
+        if (k > 1 or near) and st.value <= p * (1 + problem.rtol):
+            return _Point(bw, st, k)
+        p, f_hint = st.value, f
+    return _Point(bw, st, max_iterations)
+
+
+def _uses_margins(binding: str) -> bool:
+    return binding in (GAIN, PHASE, DISK)
+
+
+def _verify(problem: SizingProblem, point: _Point, below: float = 0.02) -> Verification:
+    f, p = point.bandwidth.value, point.stiffness.value if point.stiffness else problem.stiff_end
+    pts = [reference_check(problem, "answer", f, p, margins=False)]
+    checks = [("bandwidth", point.bandwidth, lambda x: (x, p))]
+    if point.stiffness is not None:
+        checks.append(("stiffness", point.stiffness, lambda x: (f, x)))
+    notes, ok = [], not pts[0].fails  # the answer's margins: loop_margins in size()
+    if not ok:
+        notes.append("the answer fails the python-control re-check")
+    for name, boundary, design in checks:
+        if boundary.below is None:
+            notes.append(f"{name}: feasible down to the search floor, so 2 % below is not a "
+                         "boundary check")
+            continue
+        cp = reference_check(problem, f"{name} 2 % below", *design(boundary.value * (1 - below)),
+                             margins=_uses_margins(boundary.binding))
+        pts.append(cp)
+        if not cp.fails:
+            ok = False
+            notes.append(f"{name} 2 % below still meets every constraint re-checked")
+    return Verification(tuple(pts), ok, "; ".join(notes) or "answer meets every constraint; "
+                        "2 % below fails")
+
+
+class _Counted:
+    """``problem.build`` counting its calls (one per evaluated design)."""
+
+    def __init__(self, build: Builder):
+        self.build, self.calls = build, 0
+
+    def __call__(self, bandwidth_hz: float, stiffness: float):
+        self.calls += 1
+        return self.build(bandwidth_hz, stiffness)
+
+
+def _infeasible(problem: SizingProblem, point: _Point, counted: _Counted,
+                start: float) -> SizingResult:
+    if not math.isfinite(point.bandwidth.value):
+        top, axis = point.bandwidth.below, "bandwidth"
+        lo, hi = problem.bandwidth_range_hz
+        where = f"no bandwidth in {lo:g}-{hi:g} Hz"
+    else:
+        top, axis = point.stiffness.below, "stiffness"
+        lo, hi = problem.stiffness_range
+        where = (f"no interface stiffness factor in {lo:.3g}-{hi:.3g} at "
+                 f"{point.bandwidth.value:.4g} Hz")
+    reason = (f"{where} meets every constraint: at the top of the range, {top.failed} fails"
+              + (f" (error {top.error_rad / RAD_PER_ARCSEC:.3g} arcsec)"
+                 if math.isfinite(top.error_rad) else ""))
+    return SizingResult(math.inf, math.inf, False, top.failed if axis == "bandwidth" else
+                        "not sized", top.failed if axis == "stiffness" else "not sized",
+                        top.error_rad, top.margins, METHOD, problem.requirement, None, {},
+                        counted.calls, time.perf_counter() - start, reason)
+
+
+def size(problem: SizingProblem,
+         sensitivities: Mapping[str, Callable[[float], SizingProblem]] | None = None,
+         step: float = 0.05, verify: bool = True) -> SizingResult:
+    """Size ``problem`` (module docstring); ``sensitivities`` maps a parameter name to a
+    function giving the problem with that parameter multiplied by its argument."""
+    start = time.perf_counter()
+    counted = _Counted(problem.build)
+    problem = replace(problem, build=counted)
+    point = _solve(problem)
+    f, p = point.design
+    if not (math.isfinite(f) and (point.stiffness is None or math.isfinite(p))):
+        return _infeasible(problem, point, counted, start)
+    p = p if point.stiffness else problem.stiff_end
+    answer = evaluate(problem, f, p, True, full=True)
+    for _ in range(50):  # the grid margins of the search can differ slightly from the exact
+        if answer.feasible:
+            break
+        if answer.failed == REQUIREMENT or point.stiffness is None:
+            f *= 1 + problem.rtol
+            point = replace(point, bandwidth=replace(point.bandwidth, value=f, at=answer))
+        else:
+            p *= 1 + problem.rtol
+            point = replace(point, stiffness=replace(point.stiffness, value=p, at=answer))
+        answer = evaluate(problem, f, p, True, full=True)
+    use = (_uses_margins(point.bandwidth.binding),
+           point.stiffness is not None and _uses_margins(point.stiffness.binding))
+    sens = {}
+    h = math.log1p(step)
+    for name, problem_of in (sensitivities or {}).items():
+        moved_problem = problem_of(1 + step)
+        moved = _solve(replace(moved_problem, build=_Counted(moved_problem.build)), use,
+                       near=(f, p))
+        f1, p1 = moved.design
+        sens[name] = {"bandwidth": math.log(f1 / f) / h}
+        if point.stiffness is not None:
+            sens[name]["stiffness"] = math.log(p1 / p) / h
+    return SizingResult(
+        f, p if point.stiffness else math.nan, True, point.bandwidth.binding,
+        point.stiffness.binding if point.stiffness else "no compliant interface sized",
+        answer.error_rad, answer.margins, METHOD, problem.requirement,
+        _verify(problem, point) if verify else None, sens, counted.calls,
+        time.perf_counter() - start)

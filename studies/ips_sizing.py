@@ -1,0 +1,231 @@
+"""Sizing problems of the IPS options: each option's loop, disturbance and compliant interface.
+
+For :func:`design.sizing.size`. Each option is a plant parameter file (the
+built-in one, or the user's through ``plants.registry.replacing_params``),
+the option's own settings on top of it (look angle, suspension, CM offset,
+sensor and actuator placement) and the calibrated sensor, actuator and crew
+constants (``calibration.toml``). The loops are those of
+:mod:`studies.ips_loops` (Table 2-4 gains on the option's inertia, so the
+gains follow a user's telescope).
+
+Compliant interfaces. Every option has the structural interfaces 1-2 and 2-3
+(pallet; per-Hz form at their file frequencies) and, IOG and SEPB, the
+gimbal-telescope interface 5-6 and the 3-4 mount (IOG soft isolators, SEPB
+hard mount). The one sized is the one Section 4 of the seed sizes (Table
+4-1): 5-6 for the IOG and the SEPB, 2-3 for the Floated Pallet; its stiffness
+and damping scale together at constant damping ratio by the factor p, so its
+frequency is ``f_file sqrt(p)`` and its stiffness ``p k_per_hz2 f_file^2``.
+The others keep their file values. The interface frequency is searched over
+``interface_range_hz`` (0.5-50 Hz by default), the loop bandwidth over
+``bandwidth_range_hz`` (0.05-10 Hz).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from design.metrics import RAD_PER_ARCSEC
+from design.sizing import Disturbance, MarginFloors, Requirement, SizingProblem
+from plants.registry import build_plant, plant_params, shared_params
+
+from .ips_loops import CREW_INPUTS, SensorActuator, crew_direction, gimbal_loop, pallet_loop
+
+#: Suspension softening of the seed's IOG study (the 1/20 suspension, L2779-2795).
+SOFT_SUSPENSION_FACTOR = 0.05
+#: The SEPB telescope CM offset the seed's trade uses (3.2 cm, ``ips_loops.DESIGNS``).
+SEPB_OFFSET_CM = 3.2
+IOG_LOOK_ANGLE_DEG = 65.0
+
+
+@dataclass(frozen=True)
+class IpsOption:
+    """One option: plant, option settings (overrides), sensor/actuator placement, sized term."""
+
+    key: str
+    label: str
+    plant: str
+    settings: tuple[tuple[str, str], ...]
+    placement: tuple[tuple[str, str], ...]
+    term: str
+    interfaces: str
+    suspension_factor: float = 1.0
+
+
+_GIMBAL_IF = ("compliant: 1-2 and 2-3 pallet interfaces and the 3-4 {mount} at their file "
+              "values; sized: 5-6 gimbal-telescope interface (Table 4-1)")
+OPTIONS: dict[str, IpsOption] = {o.key: o for o in (
+    IpsOption("iog", f"IOG, {IOG_LOOK_ANGLE_DEG:g} deg look angle, nominal suspension, "
+              "telescope gyros", "iog", (("pointing.look_angle", f"{IOG_LOOK_ANGLE_DEG} deg"),),
+              (("sensor_body", "telescope"),), "interface_56",
+              _GIMBAL_IF.format(mount="soft isolators")),
+    IpsOption("iog-soft", f"IOG, {IOG_LOOK_ANGLE_DEG:g} deg look angle, 1/20 suspension, "
+              "telescope gyros", "iog", (("pointing.look_angle", f"{IOG_LOOK_ANGLE_DEG} deg"),),
+              (("sensor_body", "telescope"),), "interface_56",
+              _GIMBAL_IF.format(mount="soft isolators (x1/20)"),
+              suspension_factor=SOFT_SUSPENSION_FACTOR),
+    IpsOption("sepb-telescope", f"SEPB, {SEPB_OFFSET_CM:g} cm CM offset, telescope gyros",
+              "sepb", (("geometry.r4", f"[0, 0, {SEPB_OFFSET_CM}] cm"),),
+              (("sensor_body", "telescope"),), "interface_56",
+              _GIMBAL_IF.format(mount="hard mount")),
+    IpsOption("sepb-gimbal", f"SEPB, {SEPB_OFFSET_CM:g} cm CM offset, gimbal gyros", "sepb",
+              (("geometry.r4", f"[0, 0, {SEPB_OFFSET_CM}] cm"),), (("sensor_body", "gimbal"),),
+              "interface_56", _GIMBAL_IF.format(mount="hard mount")),
+    IpsOption("fp", "Floated Pallet, gyros and CMGs on body 2, line of sight on body 3", "fp",
+              (), (("sensor_body", "pallet_a"), ("actuator", "cmg2")), "interface_23",
+              "compliant: 1-2 floated-pallet suspension at its file value; sized: 2-3 pallet "
+              "interface between the sensors (body 2) and the line of sight (body 3)"),
+)}
+
+#: Sensitivity parameters: name -> (parameter file, key per plant) or a calibration key.
+SENSITIVITY_NAMES = ("telescope inertia", "suspension stiffness", "sensor bandwidth",
+                     "actuator bandwidth", "crew-force amplitude")
+
+
+def _scaled_text(value, factor: float, unit: str) -> str:
+    v = np.ravel(np.asarray(value, dtype=float) * factor)
+    if np.ndim(value) == 2:
+        raise ValueError("scaling a full inertia tensor is not supported; give principal moments")
+    return (f"[{', '.join(repr(float(x)) for x in v)}] {unit}" if np.ndim(value) == 1
+            else f"{float(v[0])!r} {unit}")
+
+
+def suspension_overrides(plant: str, params, factor: float) -> dict[str, str]:
+    """Overrides scaling the option's suspension stiffness by ``factor`` (damping by sqrt)."""
+    if plant == "iog":
+        return {"suspension_34.K": _scaled_text(params["suspension_34.K"], factor, "N/m"),
+                "suspension_34.D": _scaled_text(params["suspension_34.D"], math.sqrt(factor),
+                                                "N*s/m")}
+    if plant == "sepb":  # hard mount in per-Hz form: K = K_per_hz2 f^2
+        return {"interface_34.f_translational": _scaled_text(
+            params["interface_34.f_translational"], math.sqrt(factor), "Hz")}
+    return {"suspension_12.K": _scaled_text(params["suspension_12.K"], factor, "N/m"),
+            "suspension_12.D": _scaled_text(params["suspension_12.D"], math.sqrt(factor),
+                                            "N*s/m")}
+
+
+def option_overrides(option: IpsOption, user: Mapping[str, str] | None = None) -> dict[str, str]:
+    """The option's settings on the current parameter file, then the user's ``--set`` values."""
+    ov = dict(option.settings)
+    if option.suspension_factor != 1.0:
+        ov |= suspension_overrides(option.plant, plant_params(option.plant, overrides=ov),
+                                   option.suspension_factor)
+    return ov | dict(user or {})
+
+
+@dataclass(frozen=True)
+class IpsSizing:
+    """A sized-problem recipe: the option, overrides and search settings, and its problem."""
+
+    option: IpsOption
+    overrides: tuple[tuple[str, str], ...]
+    calibration: tuple[tuple[str, str], ...]
+    requirement: Requirement
+    floors: MarginFloors | None
+    bandwidth_range_hz: tuple[float, float] = (0.05, 10.0)
+    interface_range_hz: tuple[float, float] = (0.5, 50.0)
+
+    @functools.cached_property
+    def params(self):
+        return plant_params(self.option.plant, overrides=dict(self.overrides))
+
+    @functools.cached_property
+    def sensors(self) -> SensorActuator:
+        return SensorActuator.from_params(shared_params("calibration", dict(self.calibration)))
+
+    @property
+    def f_ref_hz(self) -> float:
+        """The sized interface's frequency in the parameter file (Hz), p = 1."""
+        return float(self.params[f"{self.option.term}.f_rotational"])
+
+    def factor(self, f_hz: float) -> float:
+        return (f_hz / self.f_ref_hz) ** 2
+
+    def interface_hz(self, p: float) -> float:
+        return self.f_ref_hz * math.sqrt(p)
+
+    def stiffness_nm_per_rad(self, p: float) -> np.ndarray:
+        """Rotational stiffness per axis (N*m/rad) of the sized interface at factor ``p``."""
+        return p * np.asarray(self.params[f"{self.option.term}.k_per_hz2"]) * self.f_ref_hz**2
+
+    @property
+    def look_angle_deg(self) -> float:
+        p = self.params
+        return math.degrees(p["pointing.look_angle"]) if "pointing.look_angle" in p else 0.0
+
+    def problem(self) -> SizingProblem:
+        option, params, sa = self.option, self.params, self.sensors
+        model = build_plant(option.plant, overrides=dict(self.overrides))
+        make = pallet_loop if option.plant == "fp" else gimbal_loop
+        placement = dict(option.placement)
+
+        @functools.lru_cache(maxsize=8)
+        def plant_at(p: float):
+            return model.scaled(option.term, p).to_statespace()
+
+        def build(bandwidth_hz: float, p: float):
+            return plant_at(p), make(params, bandwidth_hz, sa, **placement)
+
+        dist = Disturbance(sa.profile(crew_direction(self.look_angle_deg)), CREW_INPUTS,
+                           ("los_theta_x", "los_theta_y"))
+        lo, hi = self.interface_range_hz
+        return SizingProblem(build, dist, self.requirement, self.bandwidth_range_hz,
+                             (self.factor(lo), self.factor(hi)), self.floors)
+
+    def perturbed(self, name: str) -> Callable[[float], SizingProblem]:
+        """The problem with parameter ``name`` (of :data:`SENSITIVITY_NAMES`) times a factor."""
+        import dataclasses
+
+        plant = self.option.plant
+
+        def with_plant(ov):
+            return lambda k: dataclasses.replace(
+                self, overrides=tuple((dict(self.overrides) | ov(k)).items())).problem()
+
+        def with_cal(key):
+            base = shared_params("calibration", dict(self.calibration))[key]
+            return lambda k: dataclasses.replace(self, calibration=tuple((
+                dict(self.calibration) | {key: _scaled_text(base, k, UNITS[key])}).items())
+            ).problem()
+
+        if name == "telescope inertia":
+            key = "inertia.J3" if plant == "fp" else "inertia.J6"
+            return with_plant(lambda k: {key: _scaled_text(self.params[key], k, "kg*m^2")})
+        if name == "suspension stiffness":
+            return with_plant(lambda k: suspension_overrides(plant, self.params, k))
+        if name == "sensor bandwidth":
+            return with_cal("gyro.freq")
+        if name == "actuator bandwidth":
+            return with_cal("cmg.freq" if plant == "fp" else "torquer.freq")
+        if name == "crew-force amplitude":
+            return with_cal("crew.amplitude")
+        raise KeyError(f"unknown sensitivity parameter '{name}' (have: "
+                       f"{', '.join(SENSITIVITY_NAMES)})")
+
+
+UNITS = {"gyro.freq": "Hz", "torquer.freq": "Hz", "cmg.freq": "Hz", "crew.amplitude": "N"}
+
+
+def sizing_for(option_key: str, overrides: Mapping[str, str] | None = None,
+               calibration: Mapping[str, str] | None = None, requirement_arcsec: float = 1.0,
+               metric: str = "peak", window_s: float = 10.0,
+               floors: MarginFloors | None = None) -> IpsSizing:
+    """The :class:`IpsSizing` of an option with the user's overrides (plant, calibration)."""
+    if option_key not in OPTIONS:
+        raise KeyError(f"unknown option '{option_key}' (have: {', '.join(OPTIONS)})")
+    option = OPTIONS[option_key]
+    return IpsSizing(option, tuple(option_overrides(option, overrides).items()),
+                     tuple((calibration or {}).items()),
+                     Requirement(requirement_arcsec * RAD_PER_ARCSEC, metric, window_s),
+                     MarginFloors() if floors is None else floors)
+
+
+def size_option(sizing: IpsSizing, sensitivities=SENSITIVITY_NAMES):
+    """Size one option with the sensitivities named (``design.sizing.size``)."""
+    from design.sizing import size
+
+    return size(sizing.problem(), {n: sizing.perturbed(n) for n in sensitivities})
