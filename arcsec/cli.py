@@ -166,6 +166,9 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", default="out", help="output folder (default: out)")
     q.add_argument("--studies", help="comma-separated subset of studies")
     q.set_defaults(func=_cmd_report)
+    from .size_command import register
+
+    register(sub)
     return parser
 
 

@@ -20,30 +20,40 @@ when, in this order,
    smaller of the upward and downward gain factor that destabilises, dB),
    phase margin (deg) and balanced disk margin ``alpha``.
 
-Method ("nested bisection"). The bandwidth is sized first, with the interface
-at the stiff end of its range (the least bandwidth for which some stiffness
-in the range works, provided stiffening never hurts at the stiff end); then the
-stiffness is sized at that bandwidth. Each one-dimensional search is a
-geometric sweep of the range, keeping the last failing sample, followed by
-geometric bisection of the bracket above it to the relative width ``rtol``;
-so the answer is the least value above which every sampled value is feasible
-(unstable bands inside the range are stepped over, not mistaken for the
-answer). Margins cost far more than an eigenvalue problem and a simulation, so
-a search first finds the boundary of stability and the requirement, then checks
-the margins there; only when they fail does it search again, with all
-constraints, above that point. The constraint that fails at the lower end of
-the final bracket is the *binding* one.
+Method ("least stiffness, then least bandwidth"). In the (bandwidth,
+stiffness) plane the feasible designs lie above the stiffness the requirement
+needs, which falls as the bandwidth rises, and above the stiffness stability
+and the margin floors need, which rises with it (a faster loop reaches further
+into the interface mode; near neutral stability the error itself grows). The
+least bandwidth ``f_min`` is found with the interface at the stiff end of its
+range; the stiffness the requirement asks for there is ill-posed (near the
+rigid limit the error barely depends on it). The answer is the design with the
+least stiffness for which some bandwidth works, and the least bandwidth for
+that stiffness: the least stiffness ``P(f)`` is scanned upward from ``f_min``
+in steps of 25 % while it falls and its minimum refined by golden-section
+search in log f (to ``3 rtol``); ties go to the least bandwidth. ``P(f)`` is a one-dimensional search: a
+geometric sweep of the range that keeps the last failing sample (so the
+answer is the least value above which every sampled value is feasible:
+unstable bands inside the range are stepped over, not mistaken for the
+answer), Brent's method on the constraint slack and geometric bisection to the
+relative width ``rtol``; bandwidth searches stop at the first feasible sample
+instead, because the feasible bandwidths can end inside the range (sensor and
+actuator lags take the margins at high bandwidth). Margins cost far more than
+an eigenvalue problem and a simulation, so a search first finds the
+stability/requirement boundary and checks the margins there; only when they
+fail does it search again, with all constraints, above that point. The
+constraint that fails just below the answer on each axis is the *binding* one.
+The answer's margins are recomputed by :func:`design.margins.loop_margins`.
 
 Every answer is re-verified by :func:`reference_check`, which rebuilds the
 closed loop with python-control (``feedback``, ``poles``,
 ``forced_response`` on a finer uniform grid), independent of the code that
 searched, at the answer and 2 % below it in bandwidth and in stiffness.
-Sensitivities ``d log(answer) / d log(parameter)`` are one-sided differences
-over a relative step ``step`` of the caller's named parameters: the problem is
-rebuilt with the parameter scaled and re-sized from a bracket around the
-nominal answer; the margins enter the re-sizing only when they bound the
-nominal answer (the sensitivity is that of the answer under its binding
-constraint).
+Sensitivities ``d log(answer) / d log(parameter)`` of the caller's named
+parameters follow from the implicit-function theorem on the constraints
+active at the answer (their slack stays zero), with forward differences of
+the slacks over a relative step ``step``; they are local derivatives under
+the answer's binding constraints.
 """
 
 from __future__ import annotations
@@ -68,9 +78,9 @@ METRICS = ("peak", "rpe")
 STABILITY, REQUIREMENT = "stability", "requirement"
 GAIN, PHASE, DISK = "gain margin", "phase margin", "disk margin"
 RANGE_FLOOR = "none (feasible down to the search floor)"
-METHOD = ("nested bisection: least bandwidth with the interface at the stiff end of its range, "
-          "then least stiffness at that bandwidth; geometric sweep + bisection per axis, margins "
-          "checked at the stability/requirement boundary and searched only when they fail")
+METHOD = ("least stiffness over bandwidth, ties to the least bandwidth: least bandwidth with a "
+          "stiff interface, then the least stiffness scanned up in bandwidth and minimised by "
+          "golden section; sweep + Brent + bisection per search")
 
 
 @dataclass(frozen=True)
@@ -138,7 +148,7 @@ class SizingProblem:
     stiffness_range: tuple[float, float] | None = None
     floors: MarginFloors | None = field(default_factory=MarginFloors)
     n_grid: int = 8
-    rtol: float = 1e-3
+    rtol: float = 2e-3
 
     @property
     def stiff_end(self) -> float:
@@ -276,8 +286,7 @@ class Evaluation:
         """
         if self.failed == STABILITY:
             return -1.0 - min(self.abscissa_per_s, 1e6)
-        req = (math.log(problem.requirement.limit_rad / self.error_rad)
-               if math.isfinite(self.error_rad) else 1.0)
+        req = math.log(problem.requirement.limit_rad / self.error_rad)
         if self.failed == REQUIREMENT or self.margins is None:
             return req
         f, m = problem.floors, self.margins
@@ -287,25 +296,17 @@ class Evaluation:
 
 
 def evaluate(problem: SizingProblem, bandwidth_hz: float, stiffness: float,
-             with_margins: bool = True, full: bool = False,
-             requirement: bool = True) -> Evaluation:
+             with_margins: bool = True, full: bool = False) -> Evaluation:
     """Stability, requirement and (when ``with_margins`` and floors are set) margins of a design.
 
     ``full`` computes the margins with :func:`design.margins.loop_margins` (the
-    reported ones) instead of the search's fast grid path; ``requirement``
-    False skips the simulation (error NaN; the stiffness search).
+    reported ones) instead of the search's fast grid path.
     """
     plant, loop = problem.build(bandwidth_hz, stiffness)
     A, B, C, D = closed_loop_matrices(plant, loop)
     abscissa = spectral_abscissa(A, free_eigenvalue_count(plant, loop))
     if not abscissa < 0:
         return Evaluation(bandwidth_hz, stiffness, abscissa, math.inf, None, STABILITY)
-    if not requirement:
-        margins = None
-        if with_margins and problem.floors is not None:
-            margins = margins_of(plant, loop, problem.floors.break_points, full=full)
-        failed = margins.failed(problem.floors) if margins else None
-        return Evaluation(bandwidth_hz, stiffness, abscissa, math.nan, margins, failed)
     dist = problem.disturbance
     outputs = list(plant.output_labels)
     rows = [outputs.index(name) for name in dist.error_outputs]
@@ -348,10 +349,12 @@ class Boundary:
 
 
 def _threshold(ev: Callable[[float], Evaluation], problem: SizingProblem, lo: float,
-               hi: float, n_grid: int) -> Boundary:
-    """Least x in [lo, hi] above which every sample is feasible.
+               hi: float, n_grid: int, first: bool = False) -> Boundary:
+    """Least x in [lo, hi] above which every sample is feasible (``first``: least feasible x).
 
-    A geometric sweep keeps the last failing sample; Brent's method on the
+    A geometric sweep keeps the last failing sample (``first``: the sample below
+    the first feasible one, for a feasible set that may end inside the range, as
+    the bandwidth's does when lags eat the margins); Brent's method on the
     evaluation's slack in log x (:meth:`Evaluation.slack`, a sign change over
     the bracket) then shrinks the bracket, and geometric bisection finishes it
     to the relative width ``problem.rtol`` if Brent's last samples did not.
@@ -367,14 +370,25 @@ def _threshold(ev: Callable[[float], Evaluation], problem: SizingProblem, lo: fl
         return e
 
     grid = np.geomspace(lo, hi, max(n_grid, 2))
-    evals = [run(x) for x in grid]
-    if not evals[-1].feasible:
-        return Boundary(math.inf, None, evals[-1], tuple(samples))
-    failing = [i for i, e in enumerate(evals) if not e.feasible]
-    if not failing:
+    if first:
+        evals = []
+        for x in grid:
+            evals.append(run(x))
+            if evals[-1].feasible:
+                break
+        if not evals[-1].feasible:
+            return Boundary(math.inf, None, evals[-1], tuple(samples))
+        i = len(evals) - 2
+    else:
+        evals = [run(x) for x in grid]
+        if not evals[-1].feasible:
+            return Boundary(math.inf, None, evals[-1], tuple(samples))
+        failing = [i for i, e in enumerate(evals) if not e.feasible]
+        i = failing[-1] if failing else -1
+    if i < 0:
         return Boundary(float(grid[0]), evals[0], None, tuple(samples))
-    a, b = grid[failing[-1]], grid[failing[-1] + 1]
-    below, at = evals[failing[-1]], evals[failing[-1] + 1]
+    a, b = grid[i], grid[i + 1]
+    below, at = evals[i], evals[i + 1]
     try:
         scipy.optimize.brentq(lambda u: run(math.exp(u)).slack(problem), math.log(a),
                               math.log(b), xtol=0.5 * problem.rtol, maxiter=40)
@@ -396,16 +410,18 @@ def _threshold(ev: Callable[[float], Evaluation], problem: SizingProblem, lo: fl
 
 
 def _boundary(ev: Callable[[float, bool], Evaluation], lo: float, hi: float,
-              problem: SizingProblem, margins: bool) -> Boundary:
-    """Stability/requirement boundary, then (if ``margins``) the margin floors above it."""
-    first = _threshold(lambda x: ev(x, False), problem, lo, hi, problem.n_grid)
+              problem: SizingProblem, margins: bool, least: bool = False) -> Boundary:
+    """Stability/requirement boundary, then (if ``margins``) the margin floors above it.
+
+    ``least``: the least feasible value (:func:`_threshold` with ``first``).
+    """
+    first = _threshold(lambda x: ev(x, False), problem, lo, hi, problem.n_grid, least)
     if not margins or problem.floors is None or not math.isfinite(first.value):
         return first
     at = ev(first.value, True)
     if at.feasible:
         return replace(first, at=at)
-    second = _threshold(lambda x: ev(x, True), problem, first.value, hi,
-                        max(2, problem.n_grid // 2))
+    second = _threshold(lambda x: ev(x, True), problem, first.value, hi, problem.n_grid, least)
     return replace(second, samples=first.samples + second.samples)
 
 
@@ -453,7 +469,7 @@ def reference_closed_loop(plant: control.StateSpace, loop: PointingLoop) -> cont
 
 
 def reference_error(problem: SizingProblem, plant: control.StateSpace,
-                    closed: control.StateSpace, oversample: int = 4) -> float:
+                    closed: control.StateSpace, oversample: int = 10) -> float:
     """Requirement metric (rad) from ``control.forced_response`` on a uniform grid.
 
     The grid step is ``dt_s / oversample``; the force is sampled on it (its jumps
@@ -474,8 +490,11 @@ def reference_error(problem: SizingProblem, plant: control.StateSpace,
 
 
 def reference_check(problem: SizingProblem, label: str, bandwidth_hz: float, stiffness: float,
-                    margins: bool, tolerance: float = 5e-3) -> CheckPoint:
+                    margins: bool, tolerance: float = 2e-3) -> CheckPoint:
     """Re-check a design by python-control: poles, forced response, and margins if asked.
+
+    The margins (when asked) come from :func:`margins_of`'s grid path: the
+    check is that the design 2 % below the answer fails its margin floor.
 
     The requirement counts as met within ``tolerance`` (relative), the
     resolution of the finer uniform grid against the exact response.
@@ -491,7 +510,8 @@ def reference_check(problem: SizingProblem, label: str, bandwidth_hz: float, sti
     meets = error <= problem.requirement.limit_rad * (1 + tolerance)
     failed = None
     if margins and stable and problem.floors is not None:
-        failed = margins_of(plant, loop, problem.floors.break_points).failed(problem.floors)
+        failed = margins_of(plant, loop, problem.floors.break_points,
+                            full=False).failed(problem.floors)
     return CheckPoint(label, bandwidth_hz, stiffness, bool(stable), abscissa, error, bool(meets),
                       failed)
 
@@ -549,69 +569,177 @@ class SizingResult:
 
 @dataclass(frozen=True)
 class _Point:
+    """A sized design and, per axis, the search that fixed it (None: not sized)."""
+
+    bandwidth_hz: float
+    stiffness: float
     bandwidth: Boundary
-    stiffness: Boundary | None
-    iterations: int = 1
-
-    @property
-    def design(self) -> tuple[float, float]:
-        return self.bandwidth.value, (self.stiffness.value if self.stiffness else math.nan)
+    stiffness_search: Boundary | None
+    bandwidth_binding: str
+    bandwidth_at_floor: bool
 
 
-def _solve(problem: SizingProblem, margins: tuple[bool, bool] = (True, True),
-           near: tuple[float, float] | None = None, spread: float = 1.15,
-           max_iterations: int = 8) -> _Point:
-    """Alternate the two searches until the stiffness settles (module docstring).
+def _stiffness_search(problem: SizingProblem, f: float, near: float | None = None,
+                      spread: float = 1.2) -> Boundary:
+    """Least stiffness meeting every constraint at bandwidth ``f``; ``near`` searches a
+    bracket ``[near/spread, near*spread]`` first (falling back to the whole range)."""
+    def ev(q, m):
+        return evaluate(problem, f, q, m)
 
-    ``near`` = (f, p) starts from stiffness p and searches ``[x/spread, x*spread]``
-    first on each axis (falling back to the whole range).
-    """
-    def axis(ev, rng, x, use_margins):
-        if x is not None:
-            narrow = (max(rng[0], x / spread), min(rng[1], x * spread))
-            b = _boundary(ev, *narrow, replace(problem, n_grid=3), use_margins)
-            if math.isfinite(b.value) and b.below is not None:
-                return b
-        return _boundary(ev, *rng, problem, use_margins)
+    rng = problem.stiffness_range
+    if near is not None:
+        lo, hi = max(rng[0], near / spread), min(rng[1], near * spread)
+        b = _boundary(ev, lo, hi, replace(problem, n_grid=3), True)
+        if math.isfinite(b.value) and (b.below is not None or lo <= rng[0]):
+            return b
+    return _boundary(ev, *rng, problem, True)
 
-    p = near[1] if near and problem.stiffness_range else problem.stiff_end
-    f_hint = near[0] if near else None
-    for k in range(1, max_iterations + 1):
-        bw = axis(lambda f, m, p=p: evaluate(problem, f, p, m), problem.bandwidth_range_hz,
-                  f_hint, margins[0])
-        if not math.isfinite(bw.value) or problem.stiffness_range is None:
-            return _Point(bw, None, k)
-        f = bw.value
-        st = axis(lambda q, m, f=f: evaluate(problem, f, q, m, requirement=False),
-                  problem.stiffness_range, p if k > 1 or near else None, margins[1])
-        if not math.isfinite(st.value):
-            return _Point(bw, st, k)
-        if (k > 1 or near) and st.value <= p * (1 + problem.rtol):
-            return _Point(bw, st, k)
-        p, f_hint = st.value, f
-    return _Point(bw, st, max_iterations)
+
+def _solve(problem: SizingProblem) -> _Point:
+    """The least-stiffness design (module docstring): ``f_min``, scan, golden section, tie-break."""
+    top = problem.stiff_end
+    bw = _boundary(lambda f, m: evaluate(problem, f, top, m), *problem.bandwidth_range_hz,
+                   problem, True, least=True)
+    if not math.isfinite(bw.value) or problem.stiffness_range is None:
+        return _Point(bw.value, math.nan, bw, None, bw.binding, bw.below is None)
+    f_top = problem.bandwidth_range_hz[1]
+    cache: dict[float, Boundary] = {}
+
+    def least(f: float, near: float | None) -> float:
+        if f not in cache:
+            cache[f] = _stiffness_search(problem, f, near)
+        v = cache[f].value
+        return math.log(v) if math.isfinite(v) else math.inf
+
+    # scan up from f_min in steps of 25 % while the least stiffness falls
+    fs = [bw.value]
+    values = [least(fs[0], None)]
+    while fs[-1] < f_top:
+        fs.append(min(f_top, fs[-1] * 1.25))
+        near = cache[fs[-2]].value if math.isfinite(values[-1]) else None
+        values.append(least(fs[-1], near))
+        if values[-1] > values[-2] or (values[-1] == values[-2] and math.isfinite(values[-1])):
+            break
+    i = int(np.argmin(values))
+    if math.isfinite(values[i]) and 0 < i < len(fs) - 1:
+        # golden section on log f in the bracket around the smallest sample
+        lo, hi = math.log(fs[i - 1]), math.log(fs[i + 1])
+        g = (math.sqrt(5) - 1) / 2
+        x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        near = cache[fs[i]].value
+        v1, v2 = least(math.exp(x1), near), least(math.exp(x2), near)
+        while hi - lo > math.log1p(3 * problem.rtol):
+            if v1 <= v2:
+                hi, x2, v2 = x2, x1, v1
+                x1 = hi - g * (hi - lo)
+                v1 = least(math.exp(x1), near)
+            else:
+                lo, x1, v1 = x1, x2, v2
+                x2 = lo + g * (hi - lo)
+                v2 = least(math.exp(x2), near)
+    f_best = min(cache, key=lambda f: (cache[f].value, f))
+    best = cache[f_best]
+    if f_best == bw.value or not math.isfinite(best.value):
+        return _Point(f_best, best.value, bw, best, bw.binding, bw.below is None)
+    # what fails a little below the optimum's bandwidth at its stiffness
+    below = evaluate(problem, f_best / (1 + 2 * problem.rtol), best.value, True)
+    return _Point(f_best, best.value, bw, best, below.failed or "none (flat optimum)", False)
 
 
 def _uses_margins(binding: str) -> bool:
     return binding in (GAIN, PHASE, DISK)
 
 
+def constraint_slack(problem: SizingProblem, e: Evaluation, name: str) -> float:
+    """Slack of one named constraint at an evaluation (the scales of :meth:`Evaluation.slack`)."""
+    if name == STABILITY:
+        return -e.abscissa_per_s
+    if name == REQUIREMENT:
+        return (math.log(problem.requirement.limit_rad / e.error_rad)
+                if math.isfinite(e.error_rad) else -math.inf)
+    f, m = problem.floors, e.margins
+    if m is None:  # unstable or the requirement failed first: no margins computed
+        return -math.inf
+    return {GAIN: (m.gain_margin_db - f.gain_margin_db) / 6.0,
+            PHASE: (m.phase_margin_deg - f.phase_margin_deg) / 30.0,
+            DISK: (m.disk_margin - f.disk_margin) / 0.5}[name]
+
+
+def _sensitivities(problem: SizingProblem, point: _Point,
+                   problems: Mapping[str, Callable[[float], SizingProblem]],
+                   step: float) -> dict[str, dict[str, float]]:
+    """d log(answer)/d log(parameter) by the implicit-function theorem on the active constraints.
+
+    The bandwidth's binding constraint g_f and (when the stiffness is sized and
+    not at its floor) the stiffness's g_p stay at zero slack: ``J d(log f, log p)
+    = -dg/d log theta``, with ``J`` and ``dg/d log theta`` from forward
+    differences over ``log(1 + step)`` (the bandwidth stepped down, the
+    stiffness up, so that neither step leaves the stable side of the answer).
+    """
+    f, p = point.bandwidth_hz, point.stiffness
+    sized_p = point.stiffness_search is not None
+    p_eval = p if sized_p else problem.stiff_end
+    active = []  # (constraint, which axis)
+    if not point.bandwidth_at_floor:
+        active.append(point.bandwidth_binding)
+    if sized_p and point.stiffness_search.below is not None:
+        active.append(point.stiffness_search.binding)
+    h = math.log1p(step)
+
+    def g(prob, ff, pp):
+        e = evaluate(prob, ff, pp, True)
+        return np.array([constraint_slack(prob, e, c) for c in active])
+
+    out = {name: {"bandwidth": 0.0, **({"stiffness": 0.0} if sized_p else {})}
+           for name in problems}
+    if not active or not problems:
+        return out
+    envelope = len(active) == 2 and active[0] == active[1]
+    if envelope:  # one constraint sets both at a smooth least stiffness: dp from it, f flat
+        active = active[1:]
+    g0 = g(problem, f, p_eval)
+    # bandwidth differences downward, stiffness upward: towards the stable side of both
+    cols = [(g0 - g(problem, f / (1 + step), p_eval)) / h]
+    if len(active) == 2:
+        cols.append((g(problem, f, p_eval * (1 + step)) - g0) / h)
+    J = np.column_stack(cols)
+    if envelope:
+        J = ((g(problem, f, p_eval * (1 + step)) - g0) / h)[:, None]
+    for name, problem_of in problems.items():
+        moved = problem_of(1 + step)
+        dg = (g(moved, f, p_eval) - g0) / h
+        d = -np.linalg.solve(J, dg) if len(active) == 2 else np.array([-dg[0] / J[0, 0]])
+        if len(active) == 2:
+            out[name] = {"bandwidth": float(d[0]), "stiffness": float(d[1])}
+        elif envelope:
+            out[name] = {"bandwidth": 0.0, "stiffness": float(d[0])}
+        elif point.bandwidth_at_floor:  # only the stiffness constraint is active
+            dp = -dg[0] / ((g(problem, f, p_eval * (1 + step)) - g0)[0] / h)
+            out[name] = {"bandwidth": 0.0, "stiffness": float(dp)}
+        else:
+            out[name]["bandwidth"] = float(d[0])
+    return out
+
+
 def _verify(problem: SizingProblem, point: _Point, below: float = 0.02) -> Verification:
-    f, p = point.bandwidth.value, point.stiffness.value if point.stiffness else problem.stiff_end
+    f = point.bandwidth_hz
+    p = point.stiffness if point.stiffness_search is not None else problem.stiff_end
     pts = [reference_check(problem, "answer", f, p, margins=False)]
-    checks = [("bandwidth", point.bandwidth, lambda x: (x, p))]
-    if point.stiffness is not None:
-        checks.append(("stiffness", point.stiffness, lambda x: (f, x)))
+    checks = [("bandwidth", point.bandwidth_binding, point.bandwidth_at_floor,
+               (f * (1 - below), p))]
+    if point.stiffness_search is not None:
+        checks.append(("stiffness", point.stiffness_search.binding,
+                       point.stiffness_search.below is None, (f, p * (1 - below))))
     notes, ok = [], not pts[0].fails  # the answer's margins: loop_margins in size()
     if not ok:
         notes.append("the answer fails the python-control re-check")
-    for name, boundary, design in checks:
-        if boundary.below is None:
+    for name, binding, at_floor, design in checks:
+        if at_floor:
             notes.append(f"{name}: feasible down to the search floor, so 2 % below is not a "
                          "boundary check")
             continue
-        cp = reference_check(problem, f"{name} 2 % below", *design(boundary.value * (1 - below)),
-                             margins=_uses_margins(boundary.binding))
+        cp = reference_check(problem, f"{name} 2 % below", *design,
+                             margins=_uses_margins(binding))
         pts.append(cp)
         if not cp.fails:
             ok = False
@@ -633,15 +761,15 @@ class _Counted:
 
 def _infeasible(problem: SizingProblem, point: _Point, counted: _Counted,
                 start: float) -> SizingResult:
-    if not math.isfinite(point.bandwidth.value):
+    if not math.isfinite(point.bandwidth_hz):
         top, axis = point.bandwidth.below, "bandwidth"
         lo, hi = problem.bandwidth_range_hz
         where = f"no bandwidth in {lo:g}-{hi:g} Hz"
     else:
-        top, axis = point.stiffness.below, "stiffness"
+        top, axis = point.stiffness_search.below, "stiffness"
         lo, hi = problem.stiffness_range
         where = (f"no interface stiffness factor in {lo:.3g}-{hi:.3g} at "
-                 f"{point.bandwidth.value:.4g} Hz")
+                 f"{point.bandwidth_hz:.4g} Hz")
     reason = (f"{where} meets every constraint: at the top of the range, {top.failed} fails"
               + (f" (error {top.error_rad / RAD_PER_ARCSEC:.3g} arcsec)"
                  if math.isfinite(top.error_rad) else ""))
@@ -653,43 +781,50 @@ def _infeasible(problem: SizingProblem, point: _Point, counted: _Counted,
 
 def size(problem: SizingProblem,
          sensitivities: Mapping[str, Callable[[float], SizingProblem]] | None = None,
-         step: float = 0.05, verify: bool = True) -> SizingResult:
+         step: float = 0.02, verify: bool = True) -> SizingResult:
     """Size ``problem`` (module docstring); ``sensitivities`` maps a parameter name to a
     function giving the problem with that parameter multiplied by its argument."""
     start = time.perf_counter()
     counted = _Counted(problem.build)
     problem = replace(problem, build=counted)
     point = _solve(problem)
-    f, p = point.design
-    if not (math.isfinite(f) and (point.stiffness is None or math.isfinite(p))):
+    f, p = point.bandwidth_hz, point.stiffness
+    sized_p = point.stiffness_search is not None
+    if not (math.isfinite(f) and (not sized_p or math.isfinite(p))):
         return _infeasible(problem, point, counted, start)
-    p = p if point.stiffness else problem.stiff_end
-    answer = evaluate(problem, f, p, True, full=True)
+    p_eval = p if sized_p else problem.stiff_end
+    answer = evaluate(problem, f, p_eval, True, full=True)
     for _ in range(50):  # the grid margins of the search can differ slightly from the exact
         if answer.feasible:
             break
-        if answer.failed == REQUIREMENT or point.stiffness is None:
+        if answer.failed == REQUIREMENT or not sized_p:
             f *= 1 + problem.rtol
-            point = replace(point, bandwidth=replace(point.bandwidth, value=f, at=answer))
         else:
-            p *= 1 + problem.rtol
-            point = replace(point, stiffness=replace(point.stiffness, value=p, at=answer))
-        answer = evaluate(problem, f, p, True, full=True)
-    use = (_uses_margins(point.bandwidth.binding),
-           point.stiffness is not None and _uses_margins(point.stiffness.binding))
-    sens = {}
-    h = math.log1p(step)
-    for name, problem_of in (sensitivities or {}).items():
-        moved_problem = problem_of(1 + step)
-        moved = _solve(replace(moved_problem, build=_Counted(moved_problem.build)), use,
-                       near=(f, p))
-        f1, p1 = moved.design
-        sens[name] = {"bandwidth": math.log(f1 / f) / h}
-        if point.stiffness is not None:
-            sens[name]["stiffness"] = math.log(p1 / p) / h
+            p_eval *= 1 + problem.rtol
+        answer = evaluate(problem, f, p_eval, True, full=True)
+    point = replace(point, bandwidth_hz=f, stiffness=p_eval if sized_p else math.nan)
+    sens = _sensitivities(problem, point, sensitivities or {}, step)
     return SizingResult(
-        f, p if point.stiffness else math.nan, True, point.bandwidth.binding,
-        point.stiffness.binding if point.stiffness else "no compliant interface sized",
+        f, point.stiffness, True, point.bandwidth_binding,
+        point.stiffness_search.binding if sized_p else "no compliant interface sized",
         answer.error_rad, answer.margins, METHOD, problem.requirement,
         _verify(problem, point) if verify else None, sens, counted.calls,
         time.perf_counter() - start)
+
+
+@dataclass(frozen=True)
+class TradePoint:
+    """Least stiffness meeting every constraint at a given bandwidth, and the error there."""
+
+    bandwidth_hz: float
+    stiffness: float
+    binding: str
+    error_rad: float
+
+
+def stiffness_at(problem: SizingProblem, bandwidth_hz: float) -> TradePoint:
+    """The least stiffness at a fixed bandwidth (a point of the trade curve)."""
+    b = _stiffness_search(problem, bandwidth_hz)
+    if not math.isfinite(b.value):
+        return TradePoint(bandwidth_hz, math.inf, b.below.failed, math.inf)
+    return TradePoint(bandwidth_hz, b.value, b.binding, b.at.error_rad)

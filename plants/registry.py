@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .ips import build_floated_pallet, build_gimbal_system
 from .leveling import JOINTS, LEVELING_SCHEMA, Pendulum, build_leveling
-from .params import ParamSet, load_params
+from .params import ParamError, ParamSet, load_params
 from .schema import SCHEMAS as _BASE_SCHEMAS
 from .second_order import SecondOrderModel
 from .slewing_linear import build_slewing_linear
@@ -58,14 +58,24 @@ PLANTS: dict[str, PlantEntry] = {e.name: e for e in (
 _REPLACEMENTS: dict[str, Path] = {}
 
 
+def kind_of(name: str) -> str:
+    """The parameter-file kind of a registered plant or shared parameter set."""
+    path = SHARED_PARAMS[name] if name in SHARED_PARAMS else get_entry(name).params_file
+    return load_params(path, SCHEMAS).kind
+
+
 @contextmanager
-def replacing_params(path: str | Path):
+def replacing_params(path: str | Path, expected_kinds: tuple[str, ...] | None = None):
     """Within the block, plants whose built-in file has the kind of ``path`` read ``path``.
 
     This is how ``arcsec run STUDY --params FILE`` runs a study on a user's file;
-    the file is validated on entry.
+    the file is validated on entry, and refused (:class:`ParamError`) when its
+    kind is not one of ``expected_kinds`` (if given).
     """
     kind = load_params(path, SCHEMAS).kind
+    if expected_kinds is not None and kind not in expected_kinds:
+        raise ParamError(str(path), "meta.kind", f"a '{kind}' file where "
+                         f"{' or '.join(repr(k) for k in expected_kinds)} is expected")
     previous = _REPLACEMENTS.get(kind)
     _REPLACEMENTS[kind] = Path(path)
     try:
@@ -75,6 +85,22 @@ def replacing_params(path: str | Path):
             del _REPLACEMENTS[kind]
         else:
             _REPLACEMENTS[kind] = previous
+
+
+@contextmanager
+def replacing_each(paths, expected_kinds: tuple[str, ...] | None = None):
+    """:func:`replacing_params` for several files, at most one of each kind."""
+    from contextlib import ExitStack
+
+    with ExitStack() as stack:
+        kinds: dict[str, str] = {}
+        for path in paths or ():
+            kind = stack.enter_context(replacing_params(path, expected_kinds))
+            if kind in kinds:
+                raise ParamError(str(path), "meta.kind", f"a second '{kind}' file (the first is "
+                                 f"{kinds[kind]}); give --params once per kind")
+            kinds[kind] = str(path)
+        yield kinds
 
 
 def replacement_files() -> dict[str, Path]:

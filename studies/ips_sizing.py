@@ -229,3 +229,36 @@ def size_option(sizing: IpsSizing, sensitivities=SENSITIVITY_NAMES):
     from design.sizing import size
 
     return size(sizing.problem(), {n: sizing.perturbed(n) for n in sensitivities})
+
+
+def design_point(sizing: IpsSizing) -> dict:
+    """Every parameter that fixes the option's design point, in words and SI numbers."""
+    p, option = sizing.params, sizing.option
+    out = {"option": option.key, "label": option.label, "plant": option.plant,
+           "look_angle_deg": sizing.look_angle_deg,
+           "sensor_location": dict(option.placement).get("sensor_body", "telescope"),
+           "actuator": dict(option.placement).get("actuator", "gimbal torquers"),
+           "sized_interface": option.term, "compliant_interfaces": option.interfaces,
+           "interface_file_hz": sizing.f_ref_hz}
+    if option.plant == "iog":
+        out["suspension_K_N_per_m"] = float(np.asarray(p["suspension_34.K"])[0])
+    elif option.plant == "sepb":
+        out["hard_mount_hz"] = float(p["interface_34.f_translational"])
+    else:
+        out["suspension_K_N_per_m"] = float(np.asarray(p["suspension_12.K"])[0])
+    if option.plant != "fp":
+        out["telescope_cm_offset_m"] = [float(x) for x in p["geometry.r4"]]
+    sa = sizing.sensors
+    out |= {"gyro_hz": sa.gyro_hz, "actuator_hz": sa.cmg_hz if option.plant == "fp"
+            else sa.torquer_hz, "crew_amplitude_n": sa.crew_amplitude_n}
+    return out
+
+
+def sized_record(sizing: IpsSizing, result) -> dict:
+    """The sizing result of an option with its design point, interface frequency and stiffness."""
+    out = {"design_point": design_point(sizing), **result.to_dict()}
+    if result.feasible and math.isfinite(result.stiffness):
+        out["interface_hz"] = sizing.interface_hz(result.stiffness)
+        out["interface_stiffness_Nm_per_rad"] = [
+            float(k) for k in sizing.stiffness_nm_per_rad(result.stiffness)]
+    return out

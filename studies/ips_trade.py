@@ -1,19 +1,20 @@
-"""Study: the summary trade table of the three IPS options (seed 000 Tables 6-1 to 6-5).
+"""Study: the summary trade of the IPS options and the leveling mechanism (seed 000 Tables 6-1 to 6-5).
 
-One row per criterion, one column group per option, our value beside the
-seed's, with pass/fail against the +-1 arcsec requirement where it applies.
-Each number is computed here with the same functions the detailed studies
-use (so the summary cannot drift from them), at these design points:
+The summary table (``summary``) is built on sizing (study ``sizing``): one row
+per option at one stated design point each (IOG at the seed's 65 deg design
+look angle with the nominal and the 1/20 suspension; SEPB with the seed's
+3.2 cm telescope CM offset and telescope or gimbal gyros; Floated Pallet with
+gyros and CMGs on body 2), with the least loop bandwidth and interface
+stiffness that meet +-1 arcsec with the margin floors, the margins there, the
+seed's values beside ours, and the combined pointing budget (study
+``pointing-budget``) where it applies to that design. The leveling mechanism
+of seed 001 has two rows against its own 0.1 deg release requirement (study
+``leveling-mechanism``). Its first note is the conclusion, generated from the
+numbers.
 
-* IOG: 65 deg design look angle (L2774-2776), 2 Hz, nominal and 1/20 suspension;
-* SEPB: 1 Hz loop with the seed's 3.2 cm CM offset;
-* Floated Pallet: 1 Hz pallet loop, 0.1 Hz suspension.
-
-The interface-stiffness, slewing and payload-sensitivity rows summarise the
-``flex-table-4-1``, ``iog-slewing`` and ``payload-sensitivity`` studies: their
-results are read (``runner.result_of``), not recomputed, so a change in them
-shows here. The seed's slewing model is the IOG's only; for the SEPB and the
-Floated Pallet the table keeps the seed's verdict as text.
+The ``criteria`` table keeps the seed's other criteria (weight, slewing,
+payload sensitivity), read from the detailed studies (``runner.result_of``),
+not recomputed, so a change in them shows here.
 """
 
 from __future__ import annotations
@@ -27,44 +28,23 @@ from plants.registry import plant_params
 from plants.weights import system_weight_kg
 
 from .base import SeedComparison, StudyResult, config_dict
-from .fp_pointing import fp_peak_arcsec
-from .iog_suspension import suspension
-from .ips_loops import bandwidth_for, calibrated, iog_peak_arcsec
-from .sepb_cm_offset import sepb_peak_arcsec
+from .ips_loops import DESIGNS
 
 NAME = "ips-trade"
 TITLE = "Summary trade: IOG, SEPB and Floated Pallet (Tables 6-1 to 6-5)"
 REPRODUCES = ("seed000:Table 6-1", "seed000:Table 6-3", "seed000:Table 6-4",
               "seed000:Table 6-5")
-REQUIREMENT_ARCSEC = 1.0
 
 
 @dataclass(frozen=True)
 class Config:
-    """Design points; ``payload_samples_per_option`` is the payload-sensitivity run summarised."""
+    """``payload_samples_per_option``: the payload-sensitivity run summarised."""
 
-    iog_design_look_angle_deg: float = 65.0
-    sepb_offset_cm: float = 3.2
     payload_samples_per_option: int = 300
 
 
 OPTIONS = ("IOG (nominal suspension)", "IOG (1/20 suspension)", "SEPB", "FP")
 SAME_AS_NOMINAL = "as nominal"
-#: Table 4-1 rows per option: (criterion, unit, Table 4-1 row key or None, seed text if none).
-INTERFACE_ROWS = (
-    ("interface frequency for neutral stability (telescope gyros; FP case 2)", "Hz",
-     "ours_f_eq11_hz", "seed_f_hz",
-     {"IOG": "iog-telescope", "SEPB": "sepb-telescope", "FP": "fp-case2"}),
-    ("interface stiffness for neutral stability (telescope gyros; FP case 2)", "N*m/rad",
-     "ours_k_Nm_per_rad", "seed_k_Nm_per_rad",
-     {"IOG": "iog-telescope", "SEPB": "sepb-telescope", "FP": "fp-case2"}),
-    ("interface frequency for +-1 arcsec (SEPB gimbal gyros; FP case 1)", "Hz",
-     "ours_f_eq11_hz", "seed_f_hz", {"SEPB": "sepb-gimbal-1arcsec", "FP": "fp-case1-1arcsec"}),
-    ("interface stiffness for +-1 arcsec (SEPB gimbal gyros; FP case 1)", "N*m/rad",
-     "ours_k_Nm_per_rad", "seed_k_Nm_per_rad",
-     {"SEPB": "sepb-gimbal-1arcsec", "FP": "fp-case1-1arcsec"}),
-)
-NOT_APPLICABLE_IOG = "n/a: stability governs (Table 4-1)"
 PAYLOAD_VERDICTS = {"IOG": "extreme", "SEPB": "moderate (balance)", "FP": "essentially none"}
 SLEWING_VERDICTS = {"SEPB": "best (no model in the seed)",
                     "FP": "needs a separate gimbal (no model in the seed)"}
@@ -80,65 +60,145 @@ def _row(criterion, unit, values: dict[str, tuple], requirement=None):
     return row
 
 
+LEVELING_DESIGN_SWING_DEG = 1.0  # seed 001 design limit on the train swing (L1486)
+LEVELING_OPTIONS = ("option 1 (torque)", "option 2 clamped")
+
+
+def _budget_text(option: str, budget: pd.DataFrame) -> str:
+    """The pointing-budget verdict in words: it is computed at the nominal design only."""
+    plant = option.split("-")[0]
+    row = budget.set_index("option").loc[plant.upper()]
+    return (f"not evaluated at the sized design: the budget studies analyse the nominal "
+            f"design ({DESIGNS[plant].label}); there the RPE total is "
+            f"{row.rpe_total_arcsec:.3g} arcsec ({row.meets_requirement})")
+
+
+def _pointing_rows(sizing: pd.DataFrame, budget: pd.DataFrame) -> list[dict]:
+    rows = []
+    for rec in sizing.to_dict("records"):
+        plant = rec["option"].split("-")[0]
+        feasible = not isinstance(rec["bandwidth_hz"], str)
+        ratio = DESIGNS[plant].bandwidth_hz / rec["bandwidth_hz"] if feasible else 0.0
+        rows.append({
+            "option": rec["design point"], "requirement": "+-1 arcsec peak, crew motion",
+            "sized bandwidth (Hz)": rec["bandwidth_hz"],
+            "seed bandwidth": rec["seed bandwidth for 1 arcsec"],
+            "bandwidth margin (seed design / sized)": ratio if feasible else
+            "no design meets the requirement",
+            "sized interface": rec["sized interface"],
+            "sized interface frequency (Hz)": rec["interface_hz"],
+            "sized interface stiffness, y (N*m/rad)": rec["k_y_Nm_per_rad"],
+            "seed interface (Table 4-1)": rec["seed interface (Table 4-1)"],
+            "gain margin (dB)": rec["gain_margin_db"],
+            "phase margin (deg)": rec["phase_margin_deg"],
+            "disk margin": rec["disk_margin"],
+            "binding (bandwidth; stiffness)": f"{rec['bandwidth binding']}; "
+                                              f"{rec['stiffness binding']}",
+            "error at the design (arcsec)": rec["error_arcsec"],
+            "pointing budget": _budget_text(rec["option"], budget),
+            "verdict": ("meets +-1 arcsec at the sized design (re-checked)" if feasible
+                        else "cannot meet +-1 arcsec in the searched ranges")})
+    return rows
+
+
+def _leveling_rows(leveling) -> list[dict]:
+    designs = leveling.tables["designs"][1].set_index("option")
+    claims = leveling.tables["claims"][1].set_index("option")
+    rows = []
+    for option in LEVELING_OPTIONS:
+        d, c = designs.loc[option], claims.loc[option]
+        swing = float(c["swing_within_0.1deg_deg"])
+        ok = swing >= LEVELING_DESIGN_SWING_DEG
+        na = "n/a: the leveling loop has no compliant interface sized (rigid capsule joint)"
+        rows.append({
+            "option": f"leveling mechanism, {option}",
+            "requirement": "capsule within 0.1 deg of vertical before release (seed 001)",
+            "sized bandwidth (Hz)": f"not sized here: loop-shaped PID crossover "
+                                    f"{float(d.crossover_hz):.3g} Hz (leveling-mechanism)",
+            "seed bandwidth": "not stated (PID holds 0.01 deg)",
+            "bandwidth margin (seed design / sized)": "n/a: not a pointing-loop option",
+            "sized interface": na, "sized interface frequency (Hz)": na,
+            "sized interface stiffness, y (N*m/rad)": na, "seed interface (Table 4-1)": na,
+            "gain margin (dB)": float(d.gain_margin_db),
+            "phase margin (deg)": float(d.phase_margin_deg),
+            "disk margin": float(d.disk_margin),
+            "binding (bandwidth; stiffness)": f"{c['binding_0.1deg']} (largest swing held "
+                                              "within 0.1 deg)",
+            "error at the design (arcsec)": "n/a: judged in deg of capsule tilt",
+            "pointing budget": "n/a: the budget covers the IPS options",
+            "verdict": f"holds 0.1 deg for train swings up to {swing:.3g} deg; design swing "
+                       f"{LEVELING_DESIGN_SWING_DEG:g} deg: {'pass' if ok else 'fail'}"})
+    return rows
+
+
+def _conclusion(rows: list[dict]) -> str:
+    """One paragraph from the numbers: the option with the most bandwidth margin, the others."""
+    pointing = [r for r in rows if not isinstance(r["bandwidth margin (seed design / sized)"],
+                                                 str)]
+    if not pointing:
+        return "No IPS option meets +-1 arcsec with the margin floors in the searched ranges."
+    best = max(pointing, key=lambda r: r["bandwidth margin (seed design / sized)"])
+    others = [r for r in rows if r is not best and r["option"].split(",")[0] in
+              ("IOG", "SEPB", "Floated Pallet")]
+    needs = "; ".join(
+        f"{r['option']} needs {r['sized bandwidth (Hz)']:.3g} Hz and a "
+        f"{r['sized interface frequency (Hz)']:.3g} Hz {r['sized interface']} interface"
+        if not isinstance(r["sized bandwidth (Hz)"], str) else
+        f"{r['option']} cannot meet it in the searched ranges" for r in others)
+    level = [r for r in rows if r["option"].startswith("leveling")]
+    level_text = " ".join(f"The {r['option']} {r['verdict'].split(';')[0]} "
+                          f"({r['verdict'].split(': ')[-1]})." for r in level)
+    return (f"{best['option']} meets +-1 arcsec with the most margin: "
+            f"{best['sized bandwidth (Hz)']:.3g} Hz suffices with a "
+            f"{best['sized interface frequency (Hz)']:.3g} Hz {best['sized interface']} "
+            f"interface, {best['bandwidth margin (seed design / sized)']:.3g} times below its "
+            f"seed design bandwidth, with gain, phase and disk margins "
+            f"{best['gain margin (dB)']:.3g} dB, {best['phase margin (deg)']:.3g} deg and "
+            f"{best['disk margin']:.3g}. The others, at their sized designs with the same "
+            f"floors: {needs}. {level_text} The pointing budgets (noise, sampling, friction) "
+            "are evaluated at the nominal designs only, so they do not yet confirm the sized "
+            "ones.").strip()
+
+
 def run(config: Config) -> StudyResult:
+    from .runner import result_of
+
     result = StudyResult(NAME, TITLE, REPRODUCES, config_dict(config))
-    sa = calibrated()
-    la = config.iog_design_look_angle_deg
-    iog_nominal = iog_peak_arcsec(la, 2.0, sa)
-    iog_soft = iog_peak_arcsec(la, 2.0, sa, suspension(0.05))
-    sepb = sepb_peak_arcsec(config.sepb_offset_cm, 1.0, sa)
-    fp = fp_peak_arcsec(1.0, sa)
-    soft_bandwidth = bandwidth_for(lambda f: iog_peak_arcsec(la, f, sa, suspension(0.05)))
-    result.comparisons.append(SeedComparison.judged(
-        "IOG 65 deg, 1/20 suspension: bandwidth for 1 arcsec", 2.0, soft_bandwidth, "Hz", 0.15,
-        "L2779-2795", "see iog-suspension: softening helps less in our model"))
-    rows = [
-        _row("peak crew-motion error at the design point", "arcsec", {
-            "IOG (nominal suspension)": ("~9", iog_nominal),
-            "IOG (1/20 suspension)": (0.5, iog_soft),
-            "SEPB": (1.0, sepb), "FP": (1.0, fp)}, REQUIREMENT_ARCSEC),
-        _row("loop bandwidth for 1 arcsec", "Hz", {
-            "IOG (nominal suspension)": ("> 2", bandwidth_for(
-                lambda f: iog_peak_arcsec(la, f, sa))),
-            "IOG (1/20 suspension)": (2.0, soft_bandwidth),
-            "SEPB": (1.0, bandwidth_for(lambda f: sepb_peak_arcsec(config.sepb_offset_cm, f,
-                                                                   sa))),
-            "FP": (1.0, bandwidth_for(lambda f: fp_peak_arcsec(f, sa), lo_hz=0.02))}),
-    ]
-    rows += _dependency_rows(config)
+    sizing = result_of("sizing").tables["sizing"][1]
+    budget = result_of("pointing-budget").tables["summary"][1]
+    rows = _pointing_rows(sizing, budget) + _leveling_rows(result_of("leveling-mechanism"))
+    result.notes.append(_conclusion(rows))
+    result.add_table("summary", "Summary trade table: each option sized for its requirement "
+                     "(Hz, N*m/rad, dB, deg, disk alpha, arcsec; words where a value does "
+                     "not apply), the seed's values beside ours", pd.DataFrame(rows))
+    rows = _dependency_rows(config)
     weights = {name: system_weight_kg(plant_params(name))["total"] for name in ("iog", "sepb",
                                                                                "fp")}
     rows.append(_row("weight (Table 6-1)", "kg", {
         "IOG (nominal suspension)": (488.0, weights["iog"]),
         "IOG (1/20 suspension)": (488.0, weights["iog"]),
         "SEPB": (962.0, weights["sepb"]), "FP": (932.1, weights["fp"])}))
-    result.add_table("trade", "Summary trade table: seed against ours, with pass/fail against "
-                     "the 1 arcsec requirement (units per row)", pd.DataFrame(rows))
+    for option, key in (("IOG (nominal suspension)", "iog"), ("SEPB", "sepb"), ("FP", "fp")):
+        result.comparisons.append(SeedComparison.judged(
+            f"weight (Table 6-1), {key}", rows[-1][f"{option} seed"], weights[key], "kg", 0.05,
+            "Table 6-1", "the weight build-up of plant-checks differs from the seed's table"))
+    result.add_table("criteria", "The seed's other criteria, seed against ours (units per "
+                     "row; IOG 1/20 suspension as nominal where the suspension does not enter)",
+                     pd.DataFrame(rows))
     qualitative = pd.DataFrame([
         {"criterion": "suspension", "IOG": "6-DOF soft isolators, 10^4 N/m, soften x20-30",
          "SEPB": "hard mount", "FP": "pallet on 0.1 Hz, zeta 0.1 bellows"},
     ])
     result.add_table("qualitative", "The seed's qualitative verdicts without a number (Tables "
                      "6-3 to 6-5; text, no units)", qualitative)
-    result.notes.append("Our IOG needs either a softer suspension or more bandwidth at 65 deg, "
-                        "as the seed concludes; our SEPB needs a tighter CM balance (see "
-                        "sepb-cm-offset) and our Floated Pallet meets 1 arcsec with margin.")
     return result
 
 
 def _dependency_rows(config: Config) -> list[dict]:
-    """Interface stiffness, slewing and payload-sensitivity rows from the detailed studies."""
+    """Slewing and payload-sensitivity rows from the detailed studies."""
     from .runner import result_of
 
-    table = result_of("flex-table-4-1").tables["table_4_1"][1].set_index("row")
     rows = []
-    for criterion, unit, ours_col, seed_col, keys in INTERFACE_ROWS:
-        values = {}
-        for option in ("IOG", "SEPB", "FP"):
-            key = keys.get(option)
-            values[option] = ((float(table.loc[key, seed_col]), float(table.loc[key, ours_col]))
-                              if key else (NOT_APPLICABLE_IOG, NOT_APPLICABLE_IOG))
-        rows.append(_row(criterion, unit, _per_column(values)))
     limits = result_of("iog-slewing").tables["payload_limit"][1]
     stated = limits[limits.criterion == "stated limits"].max_J3y_kgm2
     iog_slew = f"{stated.min():.4g}-{stated.max():.4g}"

@@ -27,6 +27,7 @@ from . import (
     sampling_quantisation,
     sensor_noise,
     sepb_cm_offset,
+    sizing,
     spinup_errors,
 )
 
@@ -36,4 +37,4 @@ STUDIES: dict[str, ModuleType] = {m.NAME: m for m in (
     iog_suspension, iog_moment_arm, iog_two_body, iog_six_body_stability, sepb_cm_offset,
     fp_pointing, flex_single_axis, flex_table_4_1, flex_codesign, iog_slewing, spinup_errors,
     leveling, payload_sensitivity, sensor_noise, sampling_quantisation, friction_wire,
-    pointing_budget, ips_trade)}
+    pointing_budget, sizing, ips_trade)}
