@@ -23,7 +23,6 @@ from pathlib import Path
 from plants.params import ParamError
 
 
-
 def _quantity(text: str, unit: str, what: str) -> float:
     from plants.units import ureg
 
@@ -35,7 +34,7 @@ def _quantity(text: str, unit: str, what: str) -> float:
 
 
 def _split_sets(pairs, plant: str) -> tuple[dict, dict]:
-    """``--set`` pairs split into plant and calibration overrides (by the schema holding the key)."""
+    """``--set`` pairs split into plant and calibration overrides (by the schema of the key)."""
     from plants.registry import SCHEMAS, kind_of
 
     plant_schema, cal_schema = SCHEMAS[kind_of(plant)], SCHEMAS[kind_of("calibration")]
@@ -122,8 +121,7 @@ def _print(record: dict) -> None:
 def _cmd_size(args) -> int:
     from design.sizing import MarginFloors
     from plants.registry import kind_of, replacing_each
-    from studies.ips_sizing import OPTIONS, SENSITIVITY_NAMES, size_option, sized_record, \
-        sizing_for
+    from studies.ips_sizing import OPTIONS, SENSITIVITY_NAMES, size_option, sized_record, sizing_for
 
     option = OPTIONS[args.option]
     expected = (kind_of(option.plant), kind_of("calibration"))

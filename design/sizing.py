@@ -31,8 +31,8 @@ rigid limit the error barely depends on it). The answer is the design with the
 least stiffness for which some bandwidth works, and the least bandwidth for
 that stiffness: the least stiffness ``P(f)`` is scanned upward from ``f_min``
 in steps of 25 % while it falls and its minimum refined by golden-section
-search in log f (to ``3 rtol``); ties go to the least bandwidth. ``P(f)`` is a one-dimensional search: a
-geometric sweep of the range that keeps the last failing sample (so the
+search in log f (to ``3 rtol``); ties go to the least bandwidth. ``P(f)`` is a
+one-dimensional search: a geometric sweep of the range that keeps the last failing sample (so the
 answer is the least value above which every sampled value is feasible:
 unstable bands inside the range are stepped over, not mistaken for the
 answer), Brent's method on the constraint slack and geometric bisection to the
@@ -67,7 +67,6 @@ import control
 import numpy as np
 import scipy.optimize
 
-from .disturbance import CrewMotionProfile
 from .loops import PointingLoop, closed_loop_matrices, free_eigenvalue_count, loop_transfer
 from .lti import spectral_abscissa
 from .margins import loop_margins
@@ -87,11 +86,14 @@ METHOD = ("least stiffness over bandwidth, ties to the least bandwidth: least ba
 class Disturbance:
     """A force profile on three named plant inputs; the error is the norm of ``error_outputs``.
 
-    ``t_end_s`` and ``dt_s`` (s) set the simulated record; the error outputs
-    are in rad.
+    ``profile`` is a piecewise-linear force profile as
+    :func:`design.timeresponse.simulate_profile` takes it (``breakpoints()``,
+    ``force(t)``, ``direction``, ``start_s``; e.g. the IPS crew-motion
+    profile). ``t_end_s`` and ``dt_s`` (s) set the simulated record; the error
+    outputs are in rad.
     """
 
-    profile: CrewMotionProfile
+    profile: object
     inputs: tuple[str, str, str]
     error_outputs: tuple[str, ...]
     t_end_s: float = 30.0
@@ -201,7 +203,7 @@ def _grid_margins(L, n_rigid: int, n_log: int = 300) -> tuple[float, float, floa
     resp = SisoResponse((A, B, C, D))
     w = resp.default_grid(cl_poles, n_log=n_log)
     Lw = resp(w)
-    lw, mag = np.log(w), np.abs(Lw)
+    mag = np.abs(Lw)
     logm = np.log(np.where(mag > 0, mag, np.finfo(float).tiny))
     pm = math.inf
     for i in np.flatnonzero(np.sign(logm[:-1]) != np.sign(logm[1:])):

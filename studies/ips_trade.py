@@ -1,4 +1,4 @@
-"""Study: the summary trade of the IPS options and the leveling mechanism (seed 000 Tables 6-1 to 6-5).
+"""Study: summary trade of the IPS options and the leveling mechanism (seed 000 Tables 6-1 to 6-5).
 
 The summary table (``summary``) is built on sizing (study ``sizing``): one row
 per option at one stated design point each (IOG at the seed's 65 deg design

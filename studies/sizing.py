@@ -119,7 +119,7 @@ def run(config: Config) -> StudyResult:
                      f"{config.metric}), worst margins (dB, deg, disk alpha), binding "
                      "constraints and the python-control re-check", pd.DataFrame(rows))
     points = []
-    for key, (s, r, rec) in sized.items():
+    for key, (_, _, rec) in sized.items():
         d = rec["design_point"]
         points.append({"option": key, **{k: (", ".join(f"{x:g}" for x in v)
                                              if isinstance(v, list) else v)
