@@ -22,8 +22,8 @@ import sys
 
 import numpy as np
 
-from plants.params import ParamError
-from plants.registry import PLANTS, plant_params
+from arcsec.plants.params import ParamError
+from arcsec.plants.registry import PLANTS, plant_params
 
 ARCSEC_PER_RAD = 180 / np.pi * 3600
 
@@ -83,7 +83,7 @@ def _print_plant(summary: dict) -> None:
 
 
 def _cmd_list(_args) -> int:
-    from studies.registry import STUDIES
+    from arcsec.studies.registry import STUDIES
 
     print("plants:")
     for entry in PLANTS.values():
@@ -107,8 +107,8 @@ def _cmd_plant(args) -> int:
 def _cmd_run(args) -> int:
     from contextlib import nullcontext
 
-    from plants.registry import replacing_params
-    from studies.runner import run_and_print
+    from arcsec.plants.registry import replacing_params
+    from arcsec.studies.framework.runner import run_and_print
 
     sets = _overrides(args.set)
     for option in ("executor", "scheduler", "workers"):
@@ -119,9 +119,9 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from reports.render import write_report
-    from studies.registry import STUDIES
-    from studies.runner import run_named, write_outcome
+    from arcsec.reports.render import write_report
+    from arcsec.studies.framework.runner import run_named, write_outcome
+    from arcsec.studies.registry import STUDIES
 
     names = args.studies.split(",") if args.studies else list(STUDIES)
     outcomes = []
@@ -133,6 +133,17 @@ def _cmd_report(args) -> int:
         outcomes.append(outcome)
     paths = write_report(outcomes, args.out)
     print(f"wrote {paths['html']} and {paths['pdf']}")
+    return 0
+
+
+def _cmd_calibrate(args) -> int:
+    from arcsec.studies.ips.calibration import Config, fit, write_calibration_file
+
+    sa, _, _ = fit(Config())
+    print(f"fitted: gyro {sa.gyro_hz:.4g} Hz, torquer {sa.torquer_hz:.4g} Hz, "
+          f"CMG {sa.cmg_hz:.4g} Hz, crew force {sa.crew_amplitude_n:.5g} N")
+    if args.write:
+        print("wrote", write_calibration_file(sa))
     return 0
 
 
@@ -166,6 +177,10 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", default="out", help="output folder (default: out)")
     q.add_argument("--studies", help="comma-separated subset of studies")
     q.set_defaults(func=_cmd_report)
+    q = sub.add_parser("calibrate", help="fit the constants the OCR lost (plants/params/"
+                       "calibration.toml)")
+    q.add_argument("--write", action="store_true", help="write the fit to calibration.toml")
+    q.set_defaults(func=_cmd_calibrate)
     return parser
 
 

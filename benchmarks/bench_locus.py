@@ -21,9 +21,9 @@ import numpy as np
 import scipy.optimize
 from timing import best_of as _best_of
 
-from design.controllers import pd_rolloff_controller
-from design.locus import root_locus
-from plants.modal import benchmark_plant
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.locus import root_locus
+from arcsec.plants.modal import benchmark_plant
 
 GAINS = np.geomspace(1e-2, 1e2, 1000)
 

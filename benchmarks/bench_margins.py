@@ -23,9 +23,9 @@ import numpy as np
 import scipy.optimize
 from timing import best_of as _best_of
 
-from design.controllers import pd_rolloff_controller
-from design.margins import loop_margins
-from plants.modal import benchmark_plant
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.margins import loop_margins
+from arcsec.plants.modal import benchmark_plant
 
 OMEGA = np.geomspace(1e-1, 1e4, 2000)
 

@@ -27,14 +27,14 @@ import time
 import numpy as np
 from timing import best_of
 
-from design.gains import table_gains
-from design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
-from plants.multibody import Assembly
-from plants.registry import get_entry
-from studies import payload_sensitivity as ps
-from studies.ips_loops import calibrated
-from studies.payload_metrics import OptionModel, design_metrics, evaluate_chunk
-from studies.sweep_exec import run_chunks
+from arcsec.design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.ips.loops import calibrated
+from arcsec.plants.multibody import Assembly
+from arcsec.plants.registry import get_entry
+from arcsec.studies.framework.sweep_exec import run_chunks
+from arcsec.studies.ips import payload_sensitivity as ps
+from arcsec.studies.ips.payload_metrics import OptionModel, design_metrics, evaluate_chunk
 
 THROUGHPUT = ps.Config(n_per_option=16, chunk_size=2)
 CHAIN_LINKS = (8, 16, 32, 48, 66)

@@ -16,10 +16,10 @@ import control
 import numpy as np
 from timing import best_of
 
-from design.loops import close_loop, closed_loop_matrices
-from design.timeresponse import simulate_profile
-from plants.registry import build_plant, plant_params
-from studies.ips_loops import calibrated, gimbal_loop
+from arcsec.design.loops import close_loop, closed_loop_matrices
+from arcsec.design.timeresponse import simulate_profile
+from arcsec.plants.ips.loops import calibrated, gimbal_loop
+from arcsec.plants.registry import build_plant, plant_params
 
 BANDWIDTHS_HZ = np.linspace(0.5, 3.0, 100)
 T_END_S, DT_S = 20.0, 5e-3

@@ -18,8 +18,8 @@ import control
 import numpy as np
 from timing import best_of as _best_of
 
-from design.disturbance import CrewMotionProfile
-from design.timeresponse import simulate_foh, simulate_profile
+from arcsec.design.timeresponse import simulate_foh, simulate_profile
+from arcsec.plants.ips.crew import CrewMotionProfile
 
 T_END_S = 20.0
 DT_S = 1e-3
@@ -86,7 +86,7 @@ def cases() -> list[dict]:
 
 def six_body_case() -> dict:
     """The closed-loop six-body IOG (2 Hz, calibrated sensors), line-of-sight outputs."""
-    from studies.ips_loops import calibrated, closed_ips
+    from arcsec.plants.ips.loops import calibrated, closed_ips
 
     sa = calibrated()
     cl = closed_ips("iog", {}, 2.0, sa)

@@ -33,8 +33,8 @@ from dataclasses import dataclass
 import casadi
 import numpy as np
 
-from .certificates import flexible_certificate
-from .freqresp import SisoResponse
+from arcsec.design.certificates import flexible_certificate
+from arcsec.design.freqresp import SisoResponse
 
 
 @dataclass(frozen=True)

@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.optimize
 
-from .freqresp import SisoResponse, frequency_grid
-from .loops import PointingLoop, loop_transfer
+from arcsec.design.freqresp import SisoResponse, frequency_grid
+from arcsec.design.loops import PointingLoop, loop_transfer
 
 #: Grid local maxima refined per channel (the largest ones).
 _REFINED_PEAKS = 3

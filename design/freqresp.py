@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from design.lti import abcd, rigid_tolerance
+from arcsec.design.lti import abcd, rigid_tolerance
 
 _BLOCK = 48  # rows per block of the blocked back substitution
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.

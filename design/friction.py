@@ -50,8 +50,8 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from design.freqresp import SisoResponse
-from design.lti import abcd
+from arcsec.design.freqresp import SisoResponse
+from arcsec.design.lti import abcd
 
 try:
     import control

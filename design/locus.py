@@ -24,8 +24,8 @@ from typing import ClassVar
 import numpy as np
 import scipy.optimize
 
-from design.freqresp import siso_abcd
-from design.lti import flexible_eigenvalues, spectral_abscissa
+from arcsec.design.freqresp import siso_abcd
+from arcsec.design.lti import flexible_eigenvalues, spectral_abscissa
 
 _TINY = np.finfo(float).tiny
 

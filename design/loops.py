@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from .gains import PIDGains
-from .lti import abcd
+from arcsec.design.gains import PIDGains
+from arcsec.design.lti import abcd
 
 TWO_PI = 2 * np.pi
 

@@ -26,9 +26,9 @@ import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from design.freqresp import SisoResponse, siso_abcd
-from design.locus import closed_loop_matrix
-from design.lti import abcd, flexible_eigenvalues
+from arcsec.design.freqresp import SisoResponse, siso_abcd
+from arcsec.design.locus import closed_loop_matrix
+from arcsec.design.lti import abcd, flexible_eigenvalues
 
 _BRENT = {"xtol": np.finfo(float).tiny, "rtol": 1e-12}
 _PEAK_CANDIDATE_RATIO = 0.9  # grid local maxima within 10 % of the grid maximum are refined

@@ -17,8 +17,8 @@ import pandas as pd
 import scipy.linalg
 import scipy.optimize
 
-from design.freqresp import SisoResponse
-from design.lti import flexible_eigenvalues
+from arcsec.design.freqresp import SisoResponse
+from arcsec.design.lti import flexible_eigenvalues
 
 
 def damping_table(A, *, n_rigid: int = 0, names=None) -> pd.DataFrame:

@@ -72,8 +72,8 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from .loops import PointingLoop, _wiring  # _wiring: the loop equations' matrices
-from .lti import rigid_tolerance
+from arcsec.design.loops import PointingLoop, _wiring  # _wiring: the loop equations' matrices
+from arcsec.design.lti import rigid_tolerance
 
 STATIONARY = "stationary"
 RANDOM_WALK = "random walk"

@@ -34,9 +34,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from design.freqresp import SisoResponse
-from design.lti import abcd, spectral_abscissa
-from design.margins import LoopMargins, loop_margins
+from arcsec.design.freqresp import SisoResponse
+from arcsec.design.lti import abcd, spectral_abscissa
+from arcsec.design.margins import LoopMargins, loop_margins
 
 
 @dataclass(frozen=True)

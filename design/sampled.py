@@ -58,11 +58,10 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from .disturbance import CrewMotionProfile
-from .loops import PointingLoop, free_eigenvalue_count, rate_position_integral, series
-from .lti import abcd, flexible_eigenvalues, rigid_tolerance
-from .margins import LoopMargins, loop_margins
-from .timeresponse import TimeResponse, simulate_profile
+from arcsec.design.loops import PointingLoop, free_eigenvalue_count, rate_position_integral, series
+from arcsec.design.lti import abcd, flexible_eigenvalues, rigid_tolerance
+from arcsec.design.margins import LoopMargins, loop_margins
+from arcsec.design.timeresponse import ForceProfile, TimeResponse, simulate_profile
 
 #: Default largest spacing (s) of the output points within a sample period.
 OUTPUT_STEP_S = 0.005
@@ -487,7 +486,7 @@ class SampledDisturbance:
         return cls(t=t, gyro_angle=response.y[::n_sub][:, it], outputs=response.y[:, io])
 
 
-def crew_disturbance(sampled: SampledLoop, profile: CrewMotionProfile, t_end_s: float,
+def crew_disturbance(sampled: SampledLoop, profile: ForceProfile, t_end_s: float,
                      inputs: Sequence[str]) -> SampledDisturbance:
     """Exact open-loop response to a crew-motion profile over whole periods up to ``t_end_s`` (s).
 

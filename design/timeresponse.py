@@ -46,13 +46,13 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from design.disturbance import CrewMotionProfile
-from design.lti import abcd
+from arcsec.design.lti import abcd
 
 try:
     import control
@@ -294,7 +294,7 @@ def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray):
     which keeps the rest block's eigenvectors well conditioned when states of
     very different scale (m, rad, controller integrals) are mixed.
     """
-    from design.lti import rigid_tolerance
+    from arcsec.design.lti import rigid_tolerance
 
     Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
     tol = rigid_tolerance(Ab)
@@ -433,10 +433,26 @@ def _input_indices(sys, inputs: Sequence[int | str], m: int) -> list[int]:
     return idx
 
 
-def simulate_profile(sys, profile: CrewMotionProfile, t_end: float, dt: float,
+class ForceProfile(Protocol):
+    """A piecewise-linear force (N) along a fixed unit direction, as a disturbance input.
+
+    ``start_s`` is when it begins (s, >= 0), ``force(t)`` its value at times
+    ``t`` (s), ``breakpoints()`` its knots (``t_s``, ``force_n``; both sides of
+    each jump) and ``direction`` the unit vector (x, y, z) it acts along.
+    """
+
+    start_s: float
+    direction: tuple[float, float, float]
+
+    def force(self, t: np.ndarray) -> np.ndarray: ...
+
+    def breakpoints(self): ...
+
+
+def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
                      inputs: Sequence[int | str], x0=None, *, return_states: bool = False,
                      method: str = "auto") -> TimeResponse:
-    """Exact response to a crew-motion profile, sampled on ``t = 0, dt, ..., <= t_end`` (s).
+    """Exact response to a piecewise-linear force profile, sampled on ``t = 0, dt, ..., <= t_end`` (s).
 
     The force vector (N) along ``profile.direction`` drives the three input
     channels ``inputs`` (indices or input names, in x, y, z order); other

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .second_order import SecondOrderModel
+from arcsec.plants.second_order import SecondOrderModel
 
 GROUND = "ground"
 _AXES = "xyz"

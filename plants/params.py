@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pint
 
-from .units import DIMENSIONS, SI_UNITS, parse_quantity_text, to_si, ureg
+from arcsec.plants.units import DIMENSIONS, SI_UNITS, parse_quantity_text, to_si, ureg
 
 
 class ParamError(ValueError):

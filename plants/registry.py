@@ -8,13 +8,13 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
-from .ips import build_floated_pallet, build_gimbal_system
-from .leveling import JOINTS, LEVELING_SCHEMA, Pendulum, build_leveling
-from .params import ParamSet, load_params
-from .schema import SCHEMAS as _BASE_SCHEMAS
-from .second_order import SecondOrderModel
-from .slewing_linear import build_slewing_linear
-from .two_body import build_two_body
+from arcsec.plants.ips.six_body import build_floated_pallet, build_gimbal_system
+from arcsec.plants.ips.slewing_linear import build_slewing_linear
+from arcsec.plants.ips.two_body import build_two_body
+from arcsec.plants.leveling.pendulum import JOINTS, LEVELING_SCHEMA, Pendulum, build_leveling
+from arcsec.plants.params import ParamSet, load_params
+from arcsec.plants.schema import SCHEMAS as _BASE_SCHEMAS
+from arcsec.plants.second_order import SecondOrderModel
 
 PARAMS_DIR = Path(__file__).parent / "params"
 SCHEMAS = {**_BASE_SCHEMAS, **LEVELING_SCHEMA}

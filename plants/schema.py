@@ -11,7 +11,7 @@ Kinds:
 
 from __future__ import annotations
 
-from .params import Spec, relation
+from arcsec.plants.params import Spec, relation
 
 V3 = "vec3"
 

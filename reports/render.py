@@ -17,8 +17,9 @@ from pathlib import Path
 import jinja2
 import markupsafe
 
-from studies.figures import figure_svg
-from studies.runner import StudyOutcome, atomic_write
+from arcsec.studies.framework.figures import figure_svg
+from arcsec.studies.framework.io import atomic_write
+from arcsec.studies.framework.runner import StudyOutcome
 
 _TEMPLATE = jinja2.Environment(
     loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import (
+from arcsec.studies.ips import (
     calibration,
     crew_spectrum,
     flex_codesign,
@@ -20,15 +20,15 @@ from . import (
     iog_suspension,
     iog_two_body,
     ips_trade,
-    leveling,
     payload_sensitivity,
     plant_checks,
     pointing_budget,
     sampling_quantisation,
     sensor_noise,
     sepb_cm_offset,
-    spinup_errors,
 )
+from arcsec.studies.leveling import leveling
+from arcsec.studies.spinup import spinup_errors
 
 #: In run order: a summarising study (ips-trade) comes after the studies it reads.
 STUDIES: dict[str, ModuleType] = {m.NAME: m for m in (

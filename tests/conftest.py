@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import os
 import pathlib
+from collections.abc import Mapping
 
 import pytest
 
-from plants.registry import PARAMS_DIR
+from arcsec.plants.registry import PARAMS_DIR
 
 
 @pytest.fixture
@@ -24,19 +28,76 @@ def param_file(tmp_path):
     return make
 
 
-@pytest.fixture(scope="session")
-def outcomes():
-    """Every registered study run once with its default config (shared by the tests)."""
-    from studies.registry import STUDIES
-    from studies.runner import run_named
+class LazyOutcomes(Mapping):
+    """Study name -> outcome of its default-config run, computed on first use only.
 
-    return {name: run_named(name, REDUCED.get(name)) for name in STUDIES}
+    A test file that reads one study runs that study (and what it depends on), not
+    all of them. Results go through the on-disk cache in one folder shared by every
+    pytest-xdist worker of the run, so each study is computed once per run.
+    """
+
+    def __init__(self, cache_dir: pathlib.Path):
+        self._cache_dir = cache_dir
+        self._done: dict = {}
+
+    def __getitem__(self, name: str):
+        from arcsec.studies.framework.runner import run_named
+        from arcsec.studies.registry import STUDIES
+
+        if name not in STUDIES:
+            raise KeyError(name)
+        if name not in self._done:
+            lock = self._cache_dir / f"{name}.lock"
+            with open(lock, "w") as fh, _env("ARCSEC_CACHE_DIR", str(self._cache_dir)):
+                fcntl.flock(fh, fcntl.LOCK_EX)  # another worker computing it: wait, then hit
+                self._done[name] = run_named(name, REDUCED.get(name), use_cache=True)
+        return self._done[name]
+
+    def __iter__(self):
+        from arcsec.studies.registry import STUDIES
+
+        return iter(STUDIES)
+
+    def __len__(self):
+        from arcsec.studies.registry import STUDIES
+
+        return len(STUDIES)
+
+
+@contextlib.contextmanager
+def _env(key: str, value: str):
+    old = os.environ.get(key)
+    os.environ[key] = value
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = old
+
+
+@pytest.fixture(scope="session")
+def study_cache_dir(tmp_path_factory) -> pathlib.Path:
+    """One study-result cache for the whole run, shared by the pytest-xdist workers."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent
+    folder = root / "study-cache"
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
+@pytest.fixture(scope="session")
+def outcomes(study_cache_dir):
+    """Every registered study's default-config outcome, each run when a test first reads it."""
+    return LazyOutcomes(study_cache_dir)
 
 
 @pytest.fixture
 def fresh_runs(monkeypatch):
     """Forget the results kept by earlier runs in this process (so ``run_named`` recomputes)."""
-    from studies import runner
+    from arcsec.studies.framework import runner
 
     monkeypatch.setattr(runner, "_SESSION", {})
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from arcsec.cli import main
-from plants.registry import PLANTS
+from arcsec.plants.registry import PLANTS
 
 
 def test_list_names_every_plant(capsys):

@@ -6,11 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from design.disturbance import (
-    SEED_PEAK_HZ,
-    CrewMotionProfile,
-    h5_spectral_peak_check,
-)
+from arcsec.plants.ips.crew import SEED_PEAK_HZ, CrewMotionProfile, h5_spectral_peak_check
 
 A_S = 0.8
 SHAPES = ("A", "B")

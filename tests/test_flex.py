@@ -18,7 +18,7 @@ from conftest import study_result
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from design.certificates import (
+from arcsec.design.certificates import (
     balanced_truncation,
     energy_to_peak_bound,
     hinf_bound,
@@ -27,26 +27,26 @@ from design.certificates import (
     modal_form,
     split_free,
 )
-from design.codesign import CodesignProblem, Constraint, solve_codesign
-from design.gains import PIDGains, table_gains
-from design.locus import imaginary_axis_crossings
-from design.stiffness import (
-    TwoInertiaLoop,
-    neutral_stiffness,
-    pd_noncolocated_neutral_stiffness,
-    routh_neutral_factor,
-    sweep_and_bisect,
-)
-from plants.two_inertia import (
+from arcsec.design.codesign import CodesignProblem, Constraint, solve_codesign
+from arcsec.design.gains import PIDGains
+from arcsec.design.locus import imaginary_axis_crossings
+from arcsec.design.stiffness import neutral_stiffness, sweep_and_bisect
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.ips.loops import calibrated
+from arcsec.plants.ips.two_inertia import (
     break_frequency,
     cantilever_frequency,
     inertia_ratio,
     rate_transfer,
     two_inertia,
 )
-from studies import flex_codesign, flex_single_axis, flex_table_4_1
-from studies.base import DEVIATES, REPRODUCED
-from studies.ips_loops import calibrated
+from arcsec.plants.ips.two_inertia_loop import (
+    TwoInertiaLoop,
+    pd_noncolocated_neutral_stiffness,
+    routh_neutral_factor,
+)
+from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.ips import flex_codesign, flex_single_axis, flex_table_4_1
 
 SA_CONFIG = flex_single_axis.Config()
 P_LO = (SA_CONFIG.f_lo_hz / SA_CONFIG.reference_hz) ** 2

@@ -20,7 +20,7 @@ import pytest
 from conftest import study_result
 from threadpoolctl import threadpool_limits
 
-from design.friction import (
+from arcsec.design.friction import (
     FrictionChannel,
     coulomb_describing_function,
     predict_limit_cycles,
@@ -28,12 +28,12 @@ from design.friction import (
     steady_oscillation,
     with_viscous,
 )
-from design.loops import close_loop
-from design.timeresponse import simulate_foh
-from plants.ips import look_angle_dcm
-from plants.registry import plant_params
-from studies.friction_wire import NAME, Config, friction_contribution, harness_plant
-from studies.ips_loops import calibrated, gimbal_loop
+from arcsec.design.loops import close_loop
+from arcsec.design.timeresponse import simulate_foh
+from arcsec.plants.ips.loops import calibrated, gimbal_loop
+from arcsec.plants.ips.six_body import look_angle_dcm
+from arcsec.plants.registry import plant_params
+from arcsec.studies.ips.friction_wire import NAME, Config, friction_contribution, harness_plant
 
 CONFIG = Config()
 

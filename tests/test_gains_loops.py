@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from design.gains import bandwidth_hz, gains_for_bandwidth, table_gains, torque_ratio
-from design.loops import (
+from arcsec.design.gains import bandwidth_hz, torque_ratio
+from arcsec.design.loops import (
     CMG,
     Gyro,
     LoopChannel,
@@ -20,6 +20,7 @@ from design.loops import (
     loop_transfer,
     notch,
 )
+from arcsec.plants.ips.gains import gains_for_bandwidth, table_gains
 
 
 @settings(max_examples=60, deadline=None)
@@ -113,8 +114,8 @@ def test_bad_calls_raise_clear_errors():
 
 def test_free_eigenvalue_count_is_exact_on_the_ips_loops():
     """IOG: 3 conserved momenta (Jordan pairs) + 3 gyro offsets; FP: CMGs change momentum."""
-    from design.loops import free_eigenvalue_count
-    from plants.registry import build_plant, plant_params
+    from arcsec.design.loops import free_eigenvalue_count
+    from arcsec.plants.registry import build_plant, plant_params
 
     for name, expected, inputs, outputs in (
             ("iog", 9, "hinge_T", "telescope_omega_"), ("fp", 3, "cmg3_T", "pallet_b_omega_")):

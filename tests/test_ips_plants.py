@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from design.gains import PIDGains
-from design.loops import LoopChannel, PointingLoop, close_loop
-from design.structure import block_containing, coupled_sets, triangular_blocks
-from plants.registry import build_plant, plant_params
-from plants.units import ureg
-from plants.weights import system_weight_kg
+from arcsec.design.gains import PIDGains
+from arcsec.design.loops import LoopChannel, PointingLoop, close_loop
+from arcsec.design.structure import block_containing, coupled_sets, triangular_blocks
+from arcsec.plants.ips.weights import system_weight_kg
+from arcsec.plants.registry import build_plant, plant_params
+from arcsec.plants.units import ureg
 
 TWO_PI = 2 * np.pi
 
@@ -55,7 +55,7 @@ def test_isolator_pattern_gives_table_rotational_stiffness(iog):
     trans = [iog.coords.index(f"pedestal_{a}") for a in "xyz"]
     # rotation about the centre of elasticity: remove the translational coupling
     e = np.array([0, 0, -0.375])
-    from plants.multibody import skew
+    from arcsec.plants.multibody import skew
     T = np.zeros((len(iog.coords), 3))
     T[asm_rot] = np.eye(3)
     T[trans] = skew(e)  # CM motion of a rotation about E: theta x (c - E) = skew(e) theta

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from conftest import study_result
 
-from design.controllers import pd_rolloff_controller
-from design.margins import loop_margins
-from design.pid import loop_shaped_pid
-from design.timeresponse import simulate_foh
-from plants.leveling import (
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.margins import loop_margins
+from arcsec.design.pid import loop_shaped_pid
+from arcsec.design.timeresponse import simulate_foh
+from arcsec.plants.leveling.pendulum import (
     G,
     Pendulum,
     build_leveling,
@@ -24,9 +24,9 @@ from plants.leveling import (
     prescribe,
     static_response,
 )
-from plants.params import ParamError
-from studies import leveling as study
-from studies.base import DEVIATES, REPRODUCED
+from arcsec.plants.params import ParamError
+from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.leveling import leveling as study
 
 DEG = math.pi / 180
 

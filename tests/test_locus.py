@@ -10,17 +10,17 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from design.controllers import pd_rolloff_controller
-from design.locus import (
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.locus import (
     gain_crossings,
     imaginary_axis_crossings,
     parameter_locus,
     root_locus,
 )
-from design.lti import RigidModeError
-from design.margins import loop_margins
-from design.routh import routh_array
-from plants.modal import benchmark_plant
+from arcsec.design.lti import RigidModeError
+from arcsec.design.margins import loop_margins
+from arcsec.design.routh import routh_array
+from arcsec.plants.modal import benchmark_plant
 
 
 def flex_loop(n_modes: int):

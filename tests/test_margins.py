@@ -19,11 +19,11 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from design.controllers import pd_rolloff_controller
-from design.freqresp import SisoResponse
-from design.lti import RigidModeError
-from design.margins import UnstableLoopError, loop_at_a_time_margins, loop_margins
-from plants.modal import flexible_modal_plant
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.freqresp import SisoResponse
+from arcsec.design.lti import RigidModeError
+from arcsec.design.margins import UnstableLoopError, loop_at_a_time_margins, loop_margins
+from arcsec.plants.modal import flexible_modal_plant
 
 J = 100.0
 ZETA = 0.005

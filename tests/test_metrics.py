@@ -8,12 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from design.metrics import (
-    RAD_PER_ARCSEC,
-    PointingMetrics,
-    line_of_sight_metrics,
-    pointing_metrics,
-)
+from arcsec.design.constants import RAD_PER_ARCSEC
+from arcsec.design.metrics import PointingMetrics, line_of_sight_metrics, pointing_metrics
 
 DT = 1e-3
 T = np.arange(10001) * DT  # 10 s at 1 kHz

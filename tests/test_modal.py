@@ -8,10 +8,10 @@ import control as ct
 import numpy as np
 import pytest
 
-from design.controllers import pd_rolloff_controller
-from design.lti import RigidModeError
-from design.modal import closed_loop_bandwidth, damping_table
-from plants.modal import benchmark_plant, flexible_modal_plant
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.lti import RigidModeError
+from arcsec.design.modal import closed_loop_bandwidth, damping_table
+from arcsec.plants.modal import benchmark_plant, flexible_modal_plant
 
 FREQS = np.array([5.0, 12.5, 31.0, 77.0])
 ZETAS = np.array([0.005, 0.01, 0.02, 0.005])

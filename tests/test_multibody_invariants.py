@@ -7,7 +7,7 @@ import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from plants.multibody import Assembly, rotation, skew
+from arcsec.plants.multibody import Assembly, rotation, skew
 
 
 @st.composite

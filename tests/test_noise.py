@@ -12,8 +12,8 @@ import pytest
 import scipy.integrate
 from conftest import study_result
 
-from design.loops import free_eigenvalue_count
-from design.noise import (
+from arcsec.design.loops import free_eigenvalue_count
+from arcsec.design.noise import (
     RANDOM_WALK,
     STATIONARY,
     UNBOUNDED,
@@ -30,9 +30,9 @@ from design.noise import (
     split_origin,
     variance_spectrum,
 )
-from plants.registry import build_plant, plant_params
-from studies.ips_loops import ARCSEC_PER_RAD, calibrated, gimbal_loop
-from studies.sensor_noise import (
+from arcsec.plants.ips.loops import ARCSEC_PER_RAD, calibrated, gimbal_loop
+from arcsec.plants.registry import build_plant, plant_params
+from arcsec.studies.ips.sensor_noise import (
     LOS,
     NAME,
     OPTIONS,

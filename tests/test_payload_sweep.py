@@ -15,16 +15,16 @@ import pytest
 import xarray as xr
 from threadpoolctl import threadpool_limits
 
-from design.disk_margin import worst_channel_disk_margin
-from design.loops import close_loop, free_eigenvalue_count, loop_transfer
-from design.lti import flexible_eigenvalues
-from design.margins import loop_margins
-from plants.registry import get_entry, plant_params
-from studies import payload_sensitivity as ps
-from studies.base import STATUSES
-from studies.payload_family import OPTIONS, Payload, gimbal_overrides, pallet_overrides
-from studies.payload_metrics import OptionModel, evaluate, evaluate_chunk
-from studies.sweep_exec import ChunkFailed, load_chunk, make_chunks, run_chunks
+from arcsec.design.disk_margin import worst_channel_disk_margin
+from arcsec.design.loops import close_loop, free_eigenvalue_count, loop_transfer
+from arcsec.design.lti import flexible_eigenvalues
+from arcsec.design.margins import loop_margins
+from arcsec.plants.ips.payload_family import OPTIONS, Payload, gimbal_overrides, pallet_overrides
+from arcsec.plants.registry import get_entry, plant_params
+from arcsec.studies.framework.base import STATUSES
+from arcsec.studies.framework.sweep_exec import ChunkFailed, load_chunk, make_chunks, run_chunks
+from arcsec.studies.ips import payload_sensitivity as ps
+from arcsec.studies.ips.payload_metrics import OptionModel, evaluate, evaluate_chunk
 
 SMALL = ps.Config(n_per_option=4, chunk_size=2)
 

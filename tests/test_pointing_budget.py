@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from conftest import study_result
 
-from studies.pointing_budget import (
+from arcsec.studies.ips.pointing_budget import (
     DETERMINISTIC,
     NAME,
     RANDOM,
@@ -16,7 +16,7 @@ from studies.pointing_budget import (
     Contribution,
     combine,
 )
-from studies.sensor_noise import noise_contribution
+from arcsec.studies.ips.sensor_noise import noise_contribution
 
 
 @pytest.fixture(scope="module")

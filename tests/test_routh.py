@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from design.routh import routh_array
+from arcsec.design.routh import routh_array
 
 
 def test_regular_array_has_textbook_entries():

@@ -19,9 +19,7 @@ import scipy.optimize
 from numpy.testing import assert_allclose
 from threadpoolctl import threadpool_limits
 
-from design.disturbance import CrewMotionProfile
-from design.gains import table_gains
-from design.loops import (
+from arcsec.design.loops import (
     Gyro,
     LoopChannel,
     PointingLoop,
@@ -34,8 +32,8 @@ from design.loops import (
     rate_position_integral,
     series,
 )
-from design.margins import loop_margins
-from design.sampled import (
+from arcsec.design.margins import loop_margins
+from arcsec.design.sampled import (
     LoopSampler,
     SampledDisturbance,
     crew_disturbance,
@@ -45,9 +43,10 @@ from design.sampled import (
     simulate_sampled,
     tustin,
 )
-from design.timeresponse import simulate_foh
-from plants.registry import build_plant, plant_params
-from studies.ips_loops import (
+from arcsec.design.timeresponse import simulate_foh
+from arcsec.plants.ips.crew import CrewMotionProfile
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.ips.loops import (
     ARCSEC_PER_RAD,
     CREW_INPUTS,
     calibrated,
@@ -55,7 +54,8 @@ from studies.ips_loops import (
     gimbal_loop,
     peak_los_arcsec,
 )
-from studies.sampling_quantisation import (
+from arcsec.plants.registry import build_plant, plant_params
+from arcsec.studies.ips.sampling_quantisation import (
     Config,
     nominal_design,
     quantised_extra_arcsec,

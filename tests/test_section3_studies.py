@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from studies.base import DEVIATES, NOT_REPRODUCIBLE, REPRODUCED
+from arcsec.studies.framework.base import DEVIATES, NOT_REPRODUCIBLE, REPRODUCED
 
 PINNED = {
     ("iog-look-angle", "H1 IOG 0 deg, 2 Hz peak error"): (1.0, REPRODUCED),

@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from design.gains import table_gains
-from design.locus import root_locus
-from design.loops import (
+from arcsec.design.locus import root_locus
+from arcsec.design.loops import (
     Gyro,
     LoopChannel,
     PointingLoop,
@@ -22,9 +21,10 @@ from design.loops import (
     free_eigenvalue_count,
     loop_transfer,
 )
-from design.lti import abcd
-from design.margins import loop_margins
-from plants.registry import build_plant, plant_params
+from arcsec.design.lti import abcd
+from arcsec.design.margins import loop_margins
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.registry import build_plant, plant_params
 
 
 @pytest.fixture(scope="module")
@@ -90,9 +90,9 @@ def test_time_response_split_on_the_defective_six_body_loop():
     """The closed six-body loop is defective at the origin; 'split' stays exact and is chosen."""
     import control
 
-    from design.disturbance import CrewMotionProfile
-    from design.timeresponse import simulate_foh, simulate_profile
-    from studies.ips_loops import calibrated, closed_ips
+    from arcsec.design.timeresponse import simulate_foh, simulate_profile
+    from arcsec.plants.ips.crew import CrewMotionProfile
+    from arcsec.plants.ips.loops import calibrated, closed_ips
 
     cl = closed_ips("iog", {}, 2.0, calibrated())
     names = list(cl.output_labels)

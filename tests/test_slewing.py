@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from conftest import study_result
 
-from design.loops import Gyro, LoopChannel, PointingLoop, Torquer, close_loop
-from design.slew_control import EigenaxisSlew, TanhProfile
-from plants import quaternion as quat
-from plants.registry import plant_params
-from plants.slewing_linear import build_slewing_linear
-from plants.slewing_nonlinear import (
+from arcsec.design import quaternion as quat
+from arcsec.design.loops import Gyro, LoopChannel, PointingLoop, Torquer, close_loop
+from arcsec.plants.ips.loops import calibrated
+from arcsec.plants.ips.slew_control import EigenaxisSlew, TanhProfile
+from arcsec.plants.ips.slewing_linear import build_slewing_linear
+from arcsec.plants.ips.slewing_nonlinear import (
     I_SPEEDS,
     I_V2,
     I_W2,
@@ -30,10 +30,15 @@ from plants.slewing_nonlinear import (
     SlewingModel,
     integrate,
 )
-from studies import iog_slewing
-from studies.base import DEVIATES, REPRODUCED
-from studies.ips_loops import calibrated
-from studies.slewing_sim import closed_loop, initial_state, slew_metrics, small_angle_limit_rad
+from arcsec.plants.ips.slewing_sim import (
+    closed_loop,
+    initial_state,
+    slew_metrics,
+    small_angle_limit_rad,
+)
+from arcsec.plants.registry import plant_params
+from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.ips import iog_slewing
 
 P = plant_params("iog-slewing")
 

@@ -16,7 +16,18 @@ import scipy.integrate
 from conftest import study_result
 from matplotlib.figure import Figure
 
-from design.spinup import (
+from arcsec.design.timeresponse import simulate_foh
+from arcsec.plants.spinning.body import (
+    BurningMotorBody,
+    SpinUpTorque,
+    SymmetricBody,
+    ThrustLoad,
+    inertial_attitude,
+    linear_plant,
+    simulate,
+    wobbling_start,
+)
+from arcsec.plants.spinning.spinup import (
     DampedElement,
     ThrustPhase,
     YoYo,
@@ -35,19 +46,8 @@ from design.spinup import (
     wobble_energy_slope,
     zero_spin_burn,
 )
-from design.timeresponse import simulate_foh
-from plants.spinning_body import (
-    BurningMotorBody,
-    SpinUpTorque,
-    SymmetricBody,
-    ThrustLoad,
-    inertial_attitude,
-    linear_plant,
-    simulate,
-    wobbling_start,
-)
-from studies import spinup_errors as study
-from studies.base import DEVIATES, REPRODUCED
+from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.spinup import spinup_errors as study
 
 
 def _quad(f, a, b):

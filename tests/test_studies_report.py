@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 
 import html5lib
 import numpy as np
 import pytest
 
-from reports.render import render_html, write_report
-from studies import iog_two_body
-from studies.base import DEVIATES, REPRODUCED, SeedComparison, StudyResult
-from studies.registry import STUDIES
-from studies.runner import StudyOutcome, outcome_json, run_named
+from arcsec.reports.render import render_html, write_report
+from arcsec.studies.framework.base import DEVIATES, REPRODUCED, SeedComparison, StudyResult
+from arcsec.studies.framework.runner import StudyOutcome, outcome_json, run_named
+from arcsec.studies.ips import iog_two_body
+from arcsec.studies.registry import STUDIES
 
 #: Studies that go beyond the seed (co-design, filters, Section 7 effects): no seed number.
 BEYOND_THE_SEED = {"flex-codesign", "sensor-noise", "sampling-quantisation", "friction-wire",
@@ -101,7 +103,7 @@ def test_report_parses_escapes_and_has_every_section(tmp_path, outcomes):
 
 def test_calibration_file_holds_the_fit(outcomes):
     """Studies read one calibrated file, and it holds what the calibration study fits."""
-    from studies.ips_loops import calibrated
+    from arcsec.plants.ips.loops import calibrated
 
     fitted = outcomes["calibration"].result.tables["fitted"][1]
     assert np.allclose(fitted.fitted, fitted.file, rtol=1e-6)
@@ -110,8 +112,8 @@ def test_calibration_file_holds_the_fit(outcomes):
 
 def test_studies_read_the_calibrated_file(tmp_path):
     """Doubling B in a replacement calibration file doubles a study's error (no private copies)."""
-    from plants.registry import SHARED_PARAMS, replacing_params
-    from studies.ips_loops import calibrated
+    from arcsec.plants.ips.loops import calibrated
+    from arcsec.plants.registry import SHARED_PARAMS, replacing_params
 
     text = SHARED_PARAMS["calibration"].read_text()
     doubled_file = tmp_path / "calibration.toml"
@@ -145,7 +147,7 @@ def test_iog_look_angle_findings(outcomes):
 
 
 def test_cache_hits_skip_the_study_and_misses_on_change(tmp_path, monkeypatch, fresh_runs):
-    from studies import crew_spectrum
+    from arcsec.studies.ips import crew_spectrum
 
     monkeypatch.setenv("ARCSEC_CACHE_DIR", str(tmp_path))
     first = run_named("crew-spectrum", use_cache=True)
@@ -225,10 +227,14 @@ def test_html_screenshot_in_headless_chromium(report, tmp_path):
     assert shot.stat().st_size > 10000
 
 
-def test_every_study_runs_as_a_script():
-    import inspect
+def test_every_study_declares_its_shape_and_runs_as_a_module(tmp_path):
+    import subprocess
+    import sys
 
     for name, module in STUDIES.items():
-        source = inspect.getsource(module)
-        assert 'if __name__ == "__main__":' in source and "main_for(NAME)" in source, name
         assert module.NAME == name and module.REPRODUCES and module.TITLE
+        assert callable(module.run) and dataclasses.is_dataclass(module.Config), name
+    done = subprocess.run([sys.executable, "-m", "arcsec.studies", "gain-functions", "--out",
+                           str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "gain-functions" / "result.json").is_file()

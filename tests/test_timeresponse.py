@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from design.disturbance import CrewMotionProfile
-from design.timeresponse import (
+from arcsec.design.timeresponse import (
     MODAL_COND_LIMIT,
     TimeResponse,
     foh_discretise,
     simulate_foh,
     simulate_profile,
 )
+from arcsec.plants.ips.crew import CrewMotionProfile
 
 METHODS = ("modal", "sequential")
 

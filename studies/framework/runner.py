@@ -1,0 +1,155 @@
+"""Run studies by name, isolate failures, and write their results atomically.
+
+``run_named(name, sets)`` returns a :class:`StudyOutcome`: the result, or the
+error that stopped the study (so one failure does not sink a report).
+``write_outcome`` writes ``<out>/<study>/result.json``, one CSV per table and
+one SVG per figure, each through a temporary file and a rename. The CLI runs
+with the on-disk cache (:mod:`studies.cache`); tests run without it.
+
+A study that summarises others (``ips-trade``) reads their results through
+:func:`result_of`. Each successful result is also kept for the life of the
+process, keyed like the cache (study, config, parameter files, code), so a
+study's dependencies are computed once per process: run first, they are
+simply reused.
+"""
+
+from __future__ import annotations
+
+import contextvars
+import json
+import math
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from arcsec.studies.framework import cache, deps
+from arcsec.studies.framework.base import StudyResult, apply_sets, config_dict
+from arcsec.studies.framework.figures import figure_svg
+from arcsec.studies.framework.io import atomic_write
+from arcsec.studies.registry import STUDIES
+
+
+@dataclass
+class StudyOutcome:
+    name: str
+    result: StudyResult | None
+    error: str | None = None
+
+
+def run_named(name: str, sets: dict[str, str] | None = None,
+              use_cache: bool = False) -> StudyOutcome:
+    """Run study ``name`` with ``--set`` style overrides; with ``use_cache`` reuse results."""
+    if name not in STUDIES:
+        import difflib
+
+        close = difflib.get_close_matches(name, list(STUDIES), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise KeyError(f"unknown study '{name}'{hint} (have: {', '.join(STUDIES)})")
+    module = STUDIES[name]
+    config = apply_sets(module.Config(), sets or {})
+    key = cache.cache_key(name, config_dict(config))
+    if (hit := _SESSION.get(key)) is not None:
+        return StudyOutcome(name, hit)
+    if use_cache and (hit := cache.load(key)) is not None:
+        _SESSION[key] = hit
+        return StudyOutcome(name, hit)
+    token = _USE_CACHE.set(use_cache)
+    resolver = deps.RESOLVER.set(_resolver_for(module))
+    try:
+        result = module.run(config)
+        result.purpose = result.purpose or (module.__doc__ or "").strip()
+        if use_cache:
+            cache.store(key, result)
+        _SESSION[key] = result
+        return StudyOutcome(name, result)
+    except Exception as exc:  # noqa: BLE001 - a failing study is reported, not raised
+        detail = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+        return StudyOutcome(name, None, detail)
+    finally:
+        deps.RESOLVER.reset(resolver)
+        _USE_CACHE.reset(token)
+
+
+def _resolver_for(module):
+    """The dependency resolver of one study: only the studies it declares in ``DEPENDS``."""
+    declared = tuple(getattr(module, "DEPENDS", ()))
+
+    def resolve(name: str, sets: dict[str, str] | None = None) -> StudyResult:
+        if name not in declared:
+            raise deps.DependencyError(f"study '{module.NAME}' reads '{name}' but does not "
+                                       f"declare it in DEPENDS {declared}")
+        return result_of(name, sets)
+
+    return resolve
+
+
+def result_of(name: str, sets: dict[str, str] | None = None) -> StudyResult:
+    """The result of study ``name`` for a study that summarises it.
+
+    Taken from this process's earlier runs or, when the calling run uses the
+    cache, from the on-disk cache; computed otherwise. Raises
+    :class:`~arcsec.studies.framework.deps.DependencyError` with the dependency's error when it fails.
+    """
+    outcome = run_named(name, sets, use_cache=_USE_CACHE.get())
+    if outcome.result is None:
+        raise deps.DependencyError(f"study '{name}' failed: {outcome.error}")
+    return outcome.result
+
+
+#: Successful results of this process, by cache key.
+_SESSION: dict[str, StudyResult] = {}
+#: Whether the study being run uses the on-disk cache (its dependencies then do too).
+_USE_CACHE: contextvars.ContextVar[bool] = contextvars.ContextVar("use_cache", default=False)
+
+
+def _strict(value):
+    """Replace non-finite floats by the strings "nan", "inf", "-inf" (strict JSON)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_strict(v) for v in value]
+    if isinstance(value, np.generic):
+        return _strict(value.item())
+    return value
+
+
+def outcome_json(outcome: StudyOutcome) -> str:
+    """Deterministic strict JSON of an outcome (sorted keys; non-finite floats as strings)."""
+    data = (outcome.result.to_json() if outcome.result is not None
+            else {"name": outcome.name, "error": outcome.error})
+    return json.dumps(_strict(data), indent=1, sort_keys=True, allow_nan=False) + "\n"
+
+
+def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
+                  as_json: bool = False) -> int:
+    """Run one study, write its files, print its seed comparisons (or JSON); exit status."""
+    import sys
+
+    outcome = run_named(name, sets, use_cache=True)
+    path = write_outcome(outcome, Path(out_dir))
+    if as_json:
+        sys.stdout.write(outcome_json(outcome))
+    elif outcome.result is not None:
+        for c in outcome.result.comparisons:
+            print(f"  {c.item:<58} seed {c.seed:>11.5g}  ours {c.ours:>11.5g}  "
+                  f"{c.rel_dev:+9.2e}  {c.status}")
+        print(f"wrote {path}")
+    if outcome.error:
+        print(f"study '{name}' failed: {outcome.error}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def write_outcome(outcome: StudyOutcome, out_dir: Path) -> Path:
+    folder = Path(out_dir) / outcome.name
+    atomic_write(folder / "result.json", outcome_json(outcome).encode())
+    if outcome.result is not None:
+        for key, (_, frame) in outcome.result.tables.items():
+            atomic_write(folder / f"{key}.csv", frame.to_csv(index=False).encode())
+        for key, fig in outcome.result.figures.items():
+            atomic_write(folder / f"{key}.svg", figure_svg(fig).encode())
+    return folder / "result.json"

@@ -1,0 +1,100 @@
+"""Study: the six-body IOG at 90 deg look angle with nominal suspension (seed 000 H8).
+
+The seed saw a slow instability (small positive real parts, visible only after
+10-15 s) in the six-body simulation at 90 deg, and found that more suspension
+damping did not cure it there, unlike in the two-body model (L2821-2826, L3139).
+This study computes the closed-loop roots of the six-body model with the
+calibrated sensor and actuator dynamics (gyros on the telescope, 2 Hz), for
+the nominal and for 1.5x and 2x suspension damping, and the time history of
+the line-of-sight error to see when any growth shows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from arcsec.design.loops import free_eigenvalue_count
+from arcsec.design.lti import flexible_eigenvalues
+from arcsec.plants.ips.loops import (
+    ARCSEC_PER_RAD,
+    CREW_INPUTS,
+    calibrated,
+    crew_direction,
+    gimbal_loop,
+)
+from arcsec.plants.ips.suspension import D_NOMINAL, K_NOMINAL
+from arcsec.plants.registry import build_plant, plant_params
+from arcsec.studies.framework.base import (
+    DEVIATES,
+    REPRODUCED,
+    SeedComparison,
+    StudyResult,
+    config_dict,
+)
+
+NAME = "iog-six-body-90"
+TITLE = "Six-body IOG stability at 90 deg look angle, nominal suspension (H8)"
+REPRODUCES = ("seed000:H8",)
+
+
+@dataclass(frozen=True)
+class Config:
+    look_angle_deg: float = 90.0
+    bandwidth_hz: float = 2.0
+    damping_factors: tuple[float, ...] = (1.0, 1.5, 2.0)
+    t_end_s: float = 60.0
+
+
+def _case(look_angle_deg: float, bandwidth_hz: float, damping_factor: float, sa):
+    from arcsec.design.loops import close_loop
+
+    d = D_NOMINAL * damping_factor
+    ov = {"pointing.look_angle": f"{look_angle_deg} deg",
+          "suspension_34.D": f"[{d}, {d}, {d}] N*s/m",
+          "suspension_34.K": f"[{K_NOMINAL}, {K_NOMINAL}, {K_NOMINAL}] N/m"}
+    p = plant_params("iog", overrides=ov)
+    plant = build_plant("iog", overrides=ov).to_statespace()
+    loop = gimbal_loop(p, bandwidth_hz, sa)
+    closed = close_loop(plant, loop)
+    lam = flexible_eigenvalues(np.linalg.eigvals(closed.A), free_eigenvalue_count(plant, loop),
+                               closed.A)
+    return closed, lam
+
+
+def run(config: Config) -> StudyResult:
+    from arcsec.design.timeresponse import simulate_profile
+
+    result = StudyResult(NAME, TITLE, REPRODUCES, config_dict(config))
+    sa = calibrated()
+    rows = []
+    for df in config.damping_factors:
+        closed, lam = _case(config.look_angle_deg, config.bandwidth_hz, df, sa)
+        worst = lam[np.argmax(lam.real)]
+        rows.append({"damping_factor": df, "max_re_per_s": worst.real,
+                     "freq_hz": abs(worst.imag) / (2 * np.pi), "stable": worst.real < 0})
+        if df == 1.0:
+            r = simulate_profile(closed, sa.profile(crew_direction(config.look_angle_deg)),
+                                 config.t_end_s, 0.01, CREW_INPUTS)
+            names = list(closed.output_labels)
+            e = np.linalg.norm(r.y[:, [names.index("los_theta_x"),
+                                       names.index("los_theta_y")]], axis=1) * ARCSEC_PER_RAD
+            window = [e[(r.t >= t0) & (r.t < t0 + 10)].max() for t0 in range(0, 60, 10)]
+            result.add_table("history", "Peak line-of-sight error (arcsec) per 10 s window "
+                             "after the crew disturbance, nominal damping",
+                             pd.DataFrame({"window_start_s": range(0, 60, 10),
+                                           "peak_arcsec": window}))
+    table = pd.DataFrame(rows)
+    result.add_table("roots", "Least-stable closed-loop root at 90 deg (1/s, Hz) against "
+                     "suspension damping factor", table)
+    nominal = table[table.damping_factor == 1.0].iloc[0]
+    result.comparisons.append(SeedComparison(
+        "H8 six-body 90 deg, nominal suspension: unstable (1 = yes)", 1.0,
+        float(not nominal.stable), "-", 0.0, "L2821-2826",
+        "" if not nominal.stable else "with the calibrated sensor and actuator dynamics the "
+        "six-body loop is (barely) stable; the two-body model's unstable pair is damped by the "
+        "coupling to the pallet and orbiter bodies, or by sensor dynamics the seed had",
+        status=REPRODUCED if not nominal.stable else DEVIATES))
+    return result
