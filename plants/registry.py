@@ -125,3 +125,12 @@ def get_entry(name: str) -> PlantEntry:
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise KeyError(f"unknown plant '{name}'{hint} (have: {', '.join(PLANTS)})")
     return PLANTS[name]
+
+
+def param_files_in_use() -> dict[str, Path]:
+    """The parameter file each kind is read from now: built-in, or its ``--params`` replacement."""
+    files = {}
+    for path in sorted({e.params_file for e in PLANTS.values()} | set(SHARED_PARAMS.values())):
+        kind = load_params(path, SCHEMAS).kind
+        files[kind] = _REPLACEMENTS.get(kind, path)
+    return files

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-
 import json
 
 import html5lib
@@ -11,7 +10,13 @@ import numpy as np
 import pytest
 
 from arcsec.reports.render import render_html, write_report
-from arcsec.studies.framework.base import DEVIATES, REPRODUCED, SeedComparison, StudyResult
+from arcsec.studies.framework.base import (
+    DEVIATES,
+    REPRODUCED,
+    UNEXPLAINED,
+    SeedComparison,
+    StudyResult,
+)
 from arcsec.studies.framework.runner import StudyOutcome, outcome_json, run_named
 from arcsec.studies.ips import iog_two_body
 from arcsec.studies.registry import STUDIES
@@ -21,11 +26,13 @@ BEYOND_THE_SEED = {"flex-codesign", "sensor-noise", "sampling-quantisation", "fr
                    "pointing-budget"}
 
 
+@pytest.mark.slow
 def test_every_study_runs_and_reports_seed_comparisons(outcomes):
     for name, outcome in outcomes.items():
         assert outcome.error is None, f"{name}: {outcome.error}"
         assert outcome.result.comparisons or name in BEYOND_THE_SEED, name
         for c in outcome.result.comparisons:
+            assert c.status != UNEXPLAINED, f"{name}: {c.item} is off and nobody says why"
             if c.status == REPRODUCED:
                 assert abs(c.rel_dev) <= c.tolerance, c
 
@@ -78,11 +85,7 @@ def test_a_failing_study_does_not_sink_the_others(monkeypatch, fresh_runs):
     assert "H11" in html
 
 
-def test_comparison_outside_tolerance_needs_an_explanation():
-    with pytest.raises(ValueError, match="explained status"):
-        SeedComparison("x", 1.0, 2.0, "-", 0.01, "test")
-    with pytest.raises(ValueError, match="needs a note"):
-        SeedComparison("x", 1.0, 2.0, "-", 0.01, "test", status=DEVIATES)
+def test_judged_comparisons_explain_a_deviation():
     assert SeedComparison.judged("x", 1.0, 1.05, "-", 0.1, "t", "why").status == REPRODUCED
     off = SeedComparison.judged("x", 1.0, 2.0, "-", 0.1, "t", "why")
     assert off.status == DEVIATES and off.note == "why"

@@ -4,7 +4,23 @@ A study module defines ``NAME``, ``TITLE``, ``REPRODUCES`` (seed item ids such a
 ``seed000:H7``), a frozen dataclass ``Config`` with defaults, and
 ``run(config) -> StudyResult``. Results hold pandas tables, matplotlib figures and
 :class:`SeedComparison` rows: the seed's value beside ours, the relative
-deviation, a status and a note.
+deviation, a status that says what kind of number it is, and a note.
+
+Statuses (what a comparison is, not only whether it agrees):
+
+* ``reproduced``: an independent prediction within a tolerance justified by the
+  seed's printed precision;
+* ``fitted``: a calibration target (declared once, in
+  :mod:`arcsec.studies.calibration_targets`); shown with its residual, never
+  counted as a reproduction;
+* ``consistency``: an input, unit conversion or arithmetic check;
+* ``derived reference``: the "seed" value is our own derivation from seed data
+  (the note says from what);
+* ``deviates (explained)`` and ``not reproducible from the seed``: outside the
+  tolerance, with the reason in the note;
+* ``deviates (unexplained)``: outside the tolerance and nobody said why. The
+  study still completes (a user's own parameters are not the seed's), but on
+  the seed's own files the test suite refuses it.
 """
 
 from __future__ import annotations
@@ -16,17 +32,27 @@ from dataclasses import dataclass, field
 import pandas as pd
 
 REPRODUCED = "reproduced"
+FITTED = "fitted"
+CONSISTENCY = "consistency"
+DERIVED = "derived reference"
 DEVIATES = "deviates (explained)"
 NOT_REPRODUCIBLE = "not reproducible from the seed"
-STATUSES = (REPRODUCED, DEVIATES, NOT_REPRODUCIBLE)
+UNEXPLAINED = "deviates (unexplained)"
+STATUSES = (REPRODUCED, FITTED, CONSISTENCY, DERIVED, DEVIATES, NOT_REPRODUCIBLE, UNEXPLAINED)
+#: Statuses that must carry a note saying why (what was fitted, derived or why it is off).
+NEEDS_NOTE = (FITTED, DERIVED, DEVIATES, NOT_REPRODUCIBLE)
 
 
 @dataclass(frozen=True)
 class SeedComparison:
     """One seed number beside ours. ``rel_dev = (ours - seed) / |seed|``.
 
-    The status is ``reproduced`` when ``|rel_dev| <= tolerance``; otherwise the
-    study must say why, with ``status=DEVIATES`` (or ``NOT_REPRODUCIBLE``) and a note.
+    Without a status the comparison is ``reproduced`` when ``|rel_dev| <=
+    tolerance`` and ``deviates (unexplained)`` otherwise; a study that knows why
+    gives ``status=DEVIATES`` (or ``NOT_REPRODUCIBLE``) and a note. Constructing
+    one never fails on the numbers, so a study runs on any valid parameters.
+    ``tolerance_basis`` says why the tolerance is what it is (the seed's printed
+    precision, a graph read-off, an order of magnitude).
     """
 
     item: str
@@ -37,25 +63,28 @@ class SeedComparison:
     source: str
     note: str = ""
     status: str | None = None
+    tolerance_basis: str = ""
 
     def __post_init__(self):
-        status = self.status or (REPRODUCED if self.within_tolerance else None)
-        if status is None:
-            raise ValueError(f"{self.item}: ours {self.ours:.6g} vs seed {self.seed:.6g} is "
-                             f"outside {self.tolerance:.3g}; give an explained status")
+        status = self.status or (REPRODUCED if self.within_tolerance else UNEXPLAINED)
         if status not in STATUSES:
             raise ValueError(f"{self.item}: status must be one of {STATUSES}")
-        if status != REPRODUCED and not self.note:
-            raise ValueError(f"{self.item}: a deviation needs a note explaining it")
+        if status in NEEDS_NOTE and not self.note:
+            raise ValueError(f"{self.item}: a '{status}' comparison needs a note saying why")
         object.__setattr__(self, "status", status)
 
     @classmethod
     def judged(cls, item: str, seed: float, ours: float, unit: str, tolerance: float,
-               source: str, why_if_off: str) -> SeedComparison:
+               source: str, why_if_off: str, tolerance_basis: str = "") -> SeedComparison:
         """``reproduced`` within tolerance, else ``deviates (explained)`` with ``why_if_off``."""
         ok = seed != 0 and abs((ours - seed) / abs(seed)) <= tolerance
         return cls(item, seed, ours, unit, tolerance, source, "" if ok else why_if_off,
-                   status=REPRODUCED if ok else DEVIATES)
+                   status=REPRODUCED if ok else DEVIATES, tolerance_basis=tolerance_basis)
+
+    def as_fitted(self, why: str) -> SeedComparison:
+        """This comparison relabelled as a calibration target, its residual kept."""
+        note = why if not self.note else f"{why}; {self.note}"
+        return dataclasses.replace(self, status=FITTED, note=note)
 
     @property
     def rel_dev(self) -> float:
@@ -68,7 +97,8 @@ class SeedComparison:
     def to_dict(self) -> dict:
         return {"item": self.item, "seed": self.seed, "ours": self.ours, "unit": self.unit,
                 "rel_dev": self.rel_dev, "tolerance": self.tolerance, "status": self.status,
-                "source": self.source, "note": self.note}
+                "source": self.source, "note": self.note,
+                "tolerance_basis": self.tolerance_basis}
 
 
 @dataclass
@@ -84,6 +114,8 @@ class StudyResult:
     comparisons: list[SeedComparison] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     purpose: str = ""
+    #: Parameter files the run read, by kind: ``{"path": str, "sha256": str}``.
+    param_files: dict[str, dict[str, str]] = field(default_factory=dict)
 
     def add_table(self, key: str, caption: str, frame: pd.DataFrame) -> None:
         self.tables[key] = (caption, frame)
@@ -92,6 +124,7 @@ class StudyResult:
         return {
             "name": self.name, "title": self.title, "reproduces": list(self.reproduces),
             "purpose": self.purpose, "config": self.config, "notes": self.notes,
+            "param_files": self.param_files,
             "seed_comparisons": [c.to_dict() for c in self.comparisons],
             "tables": {k: {"caption": cap, "columns": list(df.columns),
                            "rows": df.astype(object).where(df.notna(), None).values.tolist()}

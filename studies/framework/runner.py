@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from arcsec.studies.framework import cache, deps
+from arcsec.studies import calibration_targets
+from arcsec.studies.framework import cache, deps, provenance
 from arcsec.studies.framework.base import StudyResult, apply_sets, config_dict
 from arcsec.studies.framework.figures import figure_svg
 from arcsec.studies.framework.io import atomic_write
@@ -58,7 +59,7 @@ def run_named(name: str, sets: dict[str, str] | None = None,
     token = _USE_CACHE.set(use_cache)
     resolver = deps.RESOLVER.set(_resolver_for(module))
     try:
-        result = module.run(config)
+        result = _labelled(module.run(config))
         result.purpose = result.purpose or (module.__doc__ or "").strip()
         if use_cache:
             cache.store(key, result)
@@ -70,6 +71,28 @@ def run_named(name: str, sets: dict[str, str] | None = None,
     finally:
         deps.RESOLVER.reset(resolver)
         _USE_CACHE.reset(token)
+
+
+def _labelled(result: StudyResult) -> StudyResult:
+    """Record the parameter files; relabel fitted items; keep seed comparisons on seed runs only.
+
+    Comparisons of calibration targets become ``fitted``
+    (:mod:`arcsec.studies.calibration_targets`). When a parameter file in use is
+    not the seed's own, the comparisons are dropped with one note: the tables
+    then describe the user's system and have no seed to compare with.
+    """
+    result.param_files = provenance.files_in_use()
+    relabelled = []
+    for c in result.comparisons:
+        why = calibration_targets.fitted_reason(result.name, c.item)
+        relabelled.append(c.as_fitted(why) if why else c)
+    result.comparisons = relabelled
+    if (kinds := provenance.non_seed_kinds(result.param_files)) and result.comparisons:
+        files = ", ".join(f"{k}: {result.param_files[k]['path']}" for k in kinds)
+        result.notes.append(f"Seed comparisons left out ({len(result.comparisons)}): the "
+                            f"parameter files in use are not the seed's own ({files}).")
+        result.comparisons = []
+    return result
 
 
 def _resolver_for(module):
@@ -90,7 +113,8 @@ def result_of(name: str, sets: dict[str, str] | None = None) -> StudyResult:
 
     Taken from this process's earlier runs or, when the calling run uses the
     cache, from the on-disk cache; computed otherwise. Raises
-    :class:`~arcsec.studies.framework.deps.DependencyError` with the dependency's error when it fails.
+    :class:`~arcsec.studies.framework.deps.DependencyError` with the dependency's error
+    when it fails.
     """
     outcome = run_named(name, sets, use_cache=_USE_CACHE.get())
     if outcome.result is None:

@@ -55,6 +55,7 @@ from arcsec.plants.ips.loops import (
     peak_los_arcsec,
 )
 from arcsec.plants.registry import SHARED_PARAMS
+from arcsec.studies import calibration_targets
 from arcsec.studies.framework.base import SeedComparison, StudyResult, config_dict
 from arcsec.studies.ips.flex_table_4_1 import ROW, table_4_1_residuals
 
@@ -102,7 +103,9 @@ TARGETS = (
 
 
 #: Table 4-1 neutral-stability rows fitted (see the module docstring for the SEPB gimbal row).
-TABLE_4_1_FITTED = ("iog-gimbal", "iog-telescope", "sepb-telescope", "fp-case2")
+TABLE_4_1_FITTED = calibration_targets.TABLE_4_1
+if tuple(t.item for t in TARGETS) != calibration_targets.RIGID:
+    raise ImportError("calibration TARGETS and arcsec.studies.calibration_targets.RIGID differ")
 TABLE_4_1_REPORTED = ("sepb-gimbal",)
 
 

@@ -105,7 +105,7 @@ def _lmi_threshold(matrix_at, lo: float, hi: float, decay: float, rtol: float):
 
 
 def _single_axis_methods(loop, lo: float, hi: float, decay: float, rtol: float) -> list:
-    """(method, factor, effort, seconds) of every method on one two-inertia loop."""
+    """(method, factor, effort) of every method on one two-inertia loop."""
     family = loop.family()
     flexible = family.deflated()
     exact = routh_neutral_factor(loop, lo, hi, decay=decay)
@@ -114,12 +114,12 @@ def _single_axis_methods(loop, lo: float, hi: float, decay: float, rtol: float) 
     cd = solve_codesign(_log_problem(hi, lo, hi, [certificate_constraint(
         lambda x: flexible.matrix(math.exp(x[0])), 0, decay)]))
     lmi = _lmi_threshold(flexible.matrix, lo, hi, decay, rtol)
-    return [("Routh-Hurwitz (exact)", exact.factor, "-", exact.seconds),
-            ("parameter locus", locus.factor, f"{locus.evaluations} eig", locus.seconds),
-            ("sweep + bisection", bis.value, f"{bis.evaluations} eig", bis.seconds),
+    return [("Routh-Hurwitz (exact)", exact.factor, "-"),
+            ("parameter locus", locus.factor, f"{locus.evaluations} eig"),
+            ("sweep + bisection", bis.value, f"{bis.evaluations} eig"),
             ("CasADi/IPOPT + Lyapunov", math.exp(cd.x[0]),
-             f"{cd.iterations} it / {cd.evaluations} ev", cd.seconds),
-            ("LMI bisection (Clarabel)", lmi.value, f"{lmi.evaluations} LMI", lmi.seconds)]
+             f"{cd.iterations} it / {cd.evaluations} ev"),
+            ("LMI bisection (Clarabel)", lmi.value, f"{lmi.evaluations} LMI")]
 
 
 def _single_axis(config: Config) -> pd.DataFrame:
@@ -134,8 +134,8 @@ def _single_axis(config: Config) -> pd.DataFrame:
         exact = methods[0][1]
         rows += [{"loop": f"gyro on body {body}", "method": method,
                   "K_Nm_per_rad": p * loop.K_ref, "cantilever_hz": single.cantilever_hz(loop, p),
-                  "rel_diff_to_exact": p / exact - 1, "effort": effort, "seconds": seconds}
-                 for method, p, effort, seconds in methods]
+                  "rel_diff_to_exact": p / exact - 1, "effort": effort}
+                 for method, p, effort in methods]
     return pd.DataFrame(rows)
 
 
@@ -159,8 +159,7 @@ def _certify(s, p: float, decay: float, pointing: bool, sa) -> dict:
     lmi = lmi_decay_certificate(reduced.parts.A, decay)
     out = {"lyapunov_above": above.certified, "lyapunov_below": below.certified,
            "lyapunov_residual": above.residual, "reduced_order": reduced.parts.A.shape[0],
-           "reduction_hinf_error_bound": reduced.error_bound, "lmi_decay": lmi.certified,
-           "lmi_seconds": lmi.seconds}
+           "reduction_hinf_error_bound": reduced.error_bound, "lmi_decay": lmi.certified}
     if pointing:
         hinf, e2p = hinf_bound(reduced.parts), energy_to_peak_bound(reduced.parts)
         profile = sa.profile(t41.CREW_DIRECTION)
@@ -207,11 +206,9 @@ def _row(row, config: Config, sa, offset_cm: float) -> dict:
     p_cd = math.exp(cd.x[0])
     out = {"row": row.key, "requirement": row.requirement,
            "bisection_hz": s.frequency(bis.value), "bisection_evaluations": bis.evaluations,
-           "bisection_seconds": bis.seconds,
            "locus_hz": s.frequency(locus_p) if math.isfinite(locus_p) else math.nan,
            "codesign_hz": s.frequency(p_cd), "codesign_status": cd.status,
            "codesign_iterations": cd.iterations, "codesign_evaluations": cd.evaluations,
-           "codesign_seconds": cd.seconds,
            "codesign_vs_bisection": p_cd / bis.value - 1,
            "k_codesign_Nm_per_rad": s.stiffness(p_cd, 1)}
     return out | _certify(s, p_cd, a, pointing, sa)
@@ -275,7 +272,7 @@ def _joint(config: Config, sa) -> dict:
     return {"interface_param_hz": s.frequency(p), "k_y_Nm_per_rad": s.stiffness(p, 1),
             "f_eq11_hz": math.sqrt(s.stiffness(p, 1) / row.j_eff) / (2 * math.pi),
             "bandwidth_hz": bw, "status": cd.status, "iterations": cd.iterations,
-            "evaluations": cd.evaluations, "seconds": cd.seconds,
+            "evaluations": cd.evaluations,
             "grid_disk_margin": cd.constraints["disk_margin"] + config.disk_margin_min,
             "peak_arcsec": math.exp(-cd.constraints["peak_error"]),
             "certificate_margin": cd.constraints["lyapunov_certificate"],

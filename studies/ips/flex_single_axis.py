@@ -137,8 +137,7 @@ def _neutral_methods(config: Config) -> pd.DataFrame:
                      "closed_form_rel_diff": closed / k - 1,
                      "cantilever_hz": cantilever_hz(loop, locus.factor),
                      "break_hz": break_frequency(loop.J1, loop.J2, k) / TWO_PI,
-                     "crossing_hz": locus.crossing_hz,
-                     "locus_seconds": locus.seconds, "routh_seconds": routh.seconds})
+                     "crossing_hz": locus.crossing_hz})
     return pd.DataFrame(rows)
 
 

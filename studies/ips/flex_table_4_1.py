@@ -265,7 +265,6 @@ class Answer:
     crossing_hz: float
     unstable_hz: tuple[tuple[float, float], ...]
     evaluations: int
-    seconds: float
     crossings_hz: tuple[float, ...] = ()
 
 
@@ -277,7 +276,7 @@ def neutral_answer(s: Setup) -> Answer:
     if s.row.plant != "fp" and ns.required and math.isfinite(ns.factor):
         axis = governing_axis(s, ns.factor, ns.crossing_hz)
     unstable = tuple((s.frequency(a), s.frequency(b)) for a, b in ns.unstable)
-    return Answer(ns.factor, axis, ns.crossing_hz, unstable, ns.evaluations, ns.seconds,
+    return Answer(ns.factor, axis, ns.crossing_hz, unstable, ns.evaluations,
                   tuple(c.freq_hz for c in ns.crossings))
 
 
@@ -291,7 +290,7 @@ def pointing_answer(s: Setup, sa: SensorActuator, hi_hz: float,
     lo, hi, unstable = pointing_segment(s, sa, hi_hz)
     res = sweep_and_bisect(lambda p: s.peak_arcsec(p, sa), 1.0, lo, hi, n_grid=8, rtol=rtol)
     bands = tuple((s.frequency(a), s.frequency(b)) for a, b in unstable)
-    return Answer(res.value, 1, math.nan, bands, res.evaluations, res.seconds), res
+    return Answer(res.value, 1, math.nan, bands, res.evaluations), res
 
 
 def pointing_segment(s: Setup, sa: SensorActuator, hi_hz: float) -> tuple[float, float, tuple]:
@@ -349,7 +348,7 @@ def _report_row(row: Row, s: Setup, a: Answer) -> dict:
            "ours_cantilever_hz": math.sqrt(k / cantilever_inertia(s, a.axis)) / (2 * math.pi),
            "crossing_hz": a.crossing_hz,
            "unstable_intervals_hz": "; ".join(f"{lo:.3g}-{hi:.3g}" for lo, hi in a.unstable_hz),
-           "evaluations": a.evaluations, "seconds": a.seconds}
+           "evaluations": a.evaluations}
     if row.plant == "fp":
         out["seed_K_N_per_m"], out["ours_K_N_per_m"] = row.seed_K, s.translational(a.factor)
     return out

@@ -1,0 +1,70 @@
+"""Seed comparisons only on the seed's own files; fitted items are never 'reproduced'."""
+
+from __future__ import annotations
+
+import hashlib
+
+import pytest
+
+from arcsec.plants.registry import PARAMS_DIR, param_files_in_use, replacing_params
+from arcsec.studies import calibration_targets
+from arcsec.studies.framework import provenance
+from arcsec.studies.framework.base import (
+    DEVIATES,
+    FITTED,
+    REPRODUCED,
+    UNEXPLAINED,
+    SeedComparison,
+    StudyResult,
+)
+from arcsec.studies.framework.runner import _labelled, run_named
+
+
+def test_recorded_seed_digests_are_the_built_in_files():
+    files = param_files_in_use()
+    for kind, digest in provenance.seed_digests().items():
+        assert hashlib.sha256(files[kind].read_bytes()).hexdigest() == digest, kind
+
+
+def test_out_of_tolerance_comparison_is_unexplained_not_an_error():
+    c = SeedComparison("x", 1.0, 2.0, "-", 0.01, "test")
+    assert c.status == UNEXPLAINED
+    with pytest.raises(ValueError, match="needs a note"):
+        SeedComparison("x", 1.0, 2.0, "-", 0.01, "test", status=DEVIATES)
+    with pytest.raises(ValueError, match="needs a note"):
+        SeedComparison("x", 1.0, 1.0, "-", 0.01, "test", status=FITTED)
+
+
+@pytest.mark.parametrize("study, item", [(s, i) for s, items in
+                                         calibration_targets.COMPARISONS.items() for i in items])
+def test_a_calibration_target_is_always_labelled_fitted(study, item):
+    result = StudyResult(study, "t", (), {})
+    result.comparisons.append(SeedComparison(item, 1.0, 1.0, "-", 0.1, "test",
+                                             status=REPRODUCED))
+    (c,) = _labelled(result).comparisons
+    assert c.status == FITTED and "calibration target" in c.note and c.rel_dev == 0.0
+
+
+def test_every_declared_target_is_a_real_comparison(outcomes):
+    for study, items in calibration_targets.COMPARISONS.items():
+        have = {c.item: c.status for c in outcomes[study].result.comparisons}
+        for item in items:
+            assert have.get(item) == FITTED, (study, item, have.get(item))
+
+
+def test_a_perturbed_system_runs_without_seed_comparisons(tmp_path, fresh_runs):
+    """The issue's example: suspension x0.8 used to stop the two-body study on eq (44)."""
+    text = (PARAMS_DIR / "iog_two_body.toml").read_text()
+    path = tmp_path / "soft.toml"
+    path.write_text(text.replace("value = [2.5e3, 2.5e3, 2.5e3]", "value = [2.0e3, 2.0e3, 2.0e3]"))
+    with replacing_params(path):
+        outcome = run_named("iog-two-body-stability")
+    assert outcome.error is None, outcome.error
+    r = outcome.result
+    assert r.comparisons == []
+    assert any("not the seed's own" in n and str(path) in n for n in r.notes)
+    assert r.param_files["two-body"] == {
+        "path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    seed = run_named("iog-two-body-stability").result
+    assert seed.comparisons and seed.param_files["two-body"]["path"].endswith("iog_two_body.toml")
+    assert r.tables.keys() == seed.tables.keys()
