@@ -452,7 +452,7 @@ class ForceProfile(Protocol):
 def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
                      inputs: Sequence[int | str], x0=None, *, return_states: bool = False,
                      method: str = "auto") -> TimeResponse:
-    """Exact response to a piecewise-linear force profile, sampled on ``t = 0, dt, ..., <= t_end`` (s).
+    """Exact response to a piecewise-linear force profile on ``t = 0, dt, ..., <= t_end`` (s).
 
     The force vector (N) along ``profile.direction`` drives the three input
     channels ``inputs`` (indices or input names, in x, y, z order); other

@@ -42,11 +42,12 @@ from arcsec.plants.ips.two_inertia import (
 )
 from arcsec.plants.ips.two_inertia_loop import (
     TwoInertiaLoop,
+    make_loop,
     pd_noncolocated_neutral_stiffness,
     routh_neutral_factor,
 )
 from arcsec.studies.framework.base import DEVIATES, REPRODUCED
-from arcsec.studies.ips import flex_codesign, flex_single_axis, flex_table_4_1
+from arcsec.studies.ips import flex_codesign, flex_single_axis, flex_table_4_1, interface_rows
 
 SA_CONFIG = flex_single_axis.Config()
 P_LO = (SA_CONFIG.f_lo_hz / SA_CONFIG.reference_hz) ** 2
@@ -84,7 +85,7 @@ def test_break_and_cantilever_frequencies_and_inertia_ratio():
 @pytest.mark.parametrize("body", [1, 2])
 @pytest.mark.parametrize("decay", [0.0, 1e-4])
 def test_routh_neutral_stiffness_equals_the_locus_crossing(body, decay):
-    loop = flex_single_axis.make_loop(SA_CONFIG, body)
+    loop = make_loop(SA_CONFIG, body)
     routh = routh_neutral_factor(loop, P_LO, P_HI, decay=decay)
     locus = neutral_stiffness(loop.family(), P_LO, P_HI, decay=decay, n_grid=100)
     assert math.isfinite(routh.factor) and routh.hurwitz[-1]
@@ -107,7 +108,7 @@ def test_pd_closed_form_equals_routh_and_locus(J1, J2, f, zeta):
 
 
 def test_family_matches_the_plant_rebuilt_at_each_stiffness():
-    loop = flex_single_axis.make_loop(SA_CONFIG, 2)
+    loop = make_loop(SA_CONFIG, 2)
     family = loop.family()
     for p in (0.01, 0.7, 9.0):
         rebuilt = TwoInertiaLoop(loop.J1, loop.J2, p * loop.K_ref, math.sqrt(p) * loop.D_ref,
@@ -161,7 +162,7 @@ def test_lyapunov_and_lmi_certificates_separate_stable_from_unstable():
 
 
 def test_split_free_and_modal_form_keep_the_transfer_function():
-    loop = flex_single_axis.make_loop(SA_CONFIG, 2)
+    loop = make_loop(SA_CONFIG, 2)
     A = loop.family().matrix(1.5)
     rng = np.random.default_rng(2)
     B, C = rng.normal(size=(A.shape[0], 1)), rng.normal(size=(1, A.shape[0]))
@@ -209,7 +210,7 @@ def test_codesign_solves_a_toy_problem():
 
 def test_codesign_row_optimum_is_certified_and_rechecked():
     sa = calibrated()
-    row = flex_codesign._row(flex_table_4_1.ROW["iog-telescope"], flex_codesign.Config(), sa,
+    row = flex_codesign._row(interface_rows.ROW["iog-telescope"], flex_codesign.Config(), sa,
                              0.0)
     assert row["codesign_status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     assert abs(row["codesign_vs_bisection"]) <= 1e-4
@@ -317,6 +318,6 @@ def test_single_axis_comparisons_are_pinned(single_axis):
 
 
 def test_residual_function_for_calibration():
-    res = flex_table_4_1.table_4_1_residuals(calibrated())
-    assert set(res) == {r.key for r in flex_table_4_1.ROWS if r.requirement == "neutral"}
+    res = interface_rows.table_4_1_residuals(calibrated())
+    assert set(res) == {r.key for r in interface_rows.ROWS if r.requirement == "neutral"}
     assert res["iog-gimbal"] == pytest.approx(math.log(1.405216e7 / 1.291e7), rel=1e-4)

@@ -33,7 +33,8 @@ from arcsec.design.timeresponse import simulate_foh
 from arcsec.plants.ips.loops import calibrated, gimbal_loop
 from arcsec.plants.ips.six_body import look_angle_dcm
 from arcsec.plants.registry import plant_params
-from arcsec.studies.ips.friction_wire import NAME, Config, friction_contribution, harness_plant
+from arcsec.studies.ips.friction_model import Config, friction_contribution, harness_plant
+from arcsec.studies.ips.friction_wire import NAME
 
 CONFIG = Config()
 

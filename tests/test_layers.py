@@ -64,33 +64,13 @@ def _study_modules() -> dict[str, Path]:
     return {m.__name__: Path(m.__file__) for m in STUDIES.values()}
 
 
-#: Study modules that still call another study's functions directly; each is to be split
-#: into a plant-side model and a study (issue 18), after which this list is empty.
-PENDING_SPLIT = {
-    "arcsec.studies.ips.calibration": {"arcsec.studies.ips.flex_table_4_1"},
-    "arcsec.studies.ips.flex_codesign": {"arcsec.studies.ips.flex_single_axis",
-                                         "arcsec.studies.ips.flex_table_4_1"},
-    "arcsec.studies.ips.pointing_budget": {"arcsec.studies.ips.friction_wire",
-                                           "arcsec.studies.ips.sampling_quantisation",
-                                           "arcsec.studies.ips.sensor_noise"},
-}
-
-
 def test_no_study_imports_another_study_or_the_runner():
     studies = _study_modules()
     bad = []
     for name, path in studies.items():
         imported = _imports(path)
         others = {s for s in studies if s != name and s in imported}
-        others -= PENDING_SPLIT.get(name, set())
         runner = {i for i in imported if i.startswith("arcsec.studies.framework.runner")}
         if others or runner:
             bad.append((name, sorted(others | runner)))
     assert not bad, bad
-
-
-def test_pending_list_is_not_stale():
-    """Every pending exception is still a real import (remove entries once split)."""
-    studies = _study_modules()
-    for name, targets in PENDING_SPLIT.items():
-        assert targets <= _imports(studies[name]), name

@@ -32,14 +32,14 @@ from arcsec.design.noise import (
 )
 from arcsec.plants.ips.loops import ARCSEC_PER_RAD, calibrated, gimbal_loop
 from arcsec.plants.registry import build_plant, plant_params
-from arcsec.studies.ips.sensor_noise import (
+from arcsec.studies.ips.noise_model import (
     LOS,
-    NAME,
     OPTIONS,
     RAD_PER_DEG_PER_SQRT_H,
     Config,
     noise_contribution,
 )
+from arcsec.studies.ips.sensor_noise import NAME
 
 
 def response(A, B, C, f_hz):

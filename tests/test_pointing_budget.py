@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from conftest import study_result
 
+from arcsec.studies.ips.noise_model import noise_contribution
 from arcsec.studies.ips.pointing_budget import (
     DETERMINISTIC,
     NAME,
@@ -16,7 +17,6 @@ from arcsec.studies.ips.pointing_budget import (
     Contribution,
     combine,
 )
-from arcsec.studies.ips.sensor_noise import noise_contribution
 
 
 @pytest.fixture(scope="module")

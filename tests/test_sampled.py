@@ -55,13 +55,13 @@ from arcsec.plants.ips.loops import (
     peak_los_arcsec,
 )
 from arcsec.plants.registry import build_plant, plant_params
-from arcsec.studies.ips.sampling_quantisation import (
+from arcsec.studies.ips.sampling_model import (
     Config,
     nominal_design,
     quantised_extra_arcsec,
-    run,
     sampling_contribution,
 )
+from arcsec.studies.ips.sampling_quantisation import run
 
 # ---------------------------------------------------------------- fixtures
 

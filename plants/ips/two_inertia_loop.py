@@ -21,10 +21,14 @@ import scipy.optimize
 import scipy.signal
 
 from arcsec.design.gains import PIDGains
-from arcsec.design.loops import LoopChannel, PointingLoop, closed_loop_matrices
+from arcsec.design.loops import Gyro, LoopChannel, PointingLoop, Torquer, closed_loop_matrices
 from arcsec.design.routh import routh_array
 from arcsec.design.stiffness import StiffnessFamily, family_from_model
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.ips.loops import calibrated
 from arcsec.plants.ips.two_inertia import TERM, two_inertia_model
+
+TWO_PI = 2 * math.pi
 
 
 def _ascending(block: tuple) -> tuple[np.ndarray, np.ndarray]:
@@ -225,3 +229,50 @@ def pd_noncolocated_neutral_stiffness(J1: float, J2: float, K_R: float, K_P: flo
     roots = np.roots(cubic)
     real = roots[np.abs(roots.imag) <= 1e-9 * np.abs(roots)].real
     return float(real.max() ** 2)
+
+
+# --- the seed's single-axis case (Fig 4-2) --------------------------------------------
+
+
+@dataclass(frozen=True)
+class SingleAxisCase:
+    """The single-axis flexible-interface loop of seed 000 section 4.1 (Fig 4-2).
+
+    Inertias ``inertia_1_kgm2`` (actuator body) and ``inertia_2_kgm2`` (far
+    body), loop ``bandwidth_hz``, interface ``damping_ratio``, the reference
+    interface frequency ``reference_hz`` (cantilever, p = 1) and the
+    interface-frequency range ``f_lo_hz``-``f_hi_hz`` searched (Hz).
+    """
+
+    inertia_1_kgm2: float = 100.4
+    inertia_2_kgm2: float = 5151.0
+    bandwidth_hz: float = 2.0
+    damping_ratio: float = 0.01
+    reference_hz: float = 5.0
+    f_lo_hz: float = 0.05
+    f_hi_hz: float = 100.0
+
+
+def make_loop(config: SingleAxisCase, sensor_body: int, J1: float | None = None,
+              J2: float | None = None, ideal_pd: bool = False) -> TwoInertiaLoop:
+    """The two-inertia loop of ``config``; gains on ``J1 + J2`` (kg*m^2).
+
+    ``J1``, ``J2`` (kg*m^2) replace the case's inertias; ``ideal_pd`` gives a PD
+    law without the gyro and torquer lags.
+    """
+    J1 = config.inertia_1_kgm2 if J1 is None else J1
+    J2 = config.inertia_2_kgm2 if J2 is None else J2
+    sa = calibrated()
+    gains = table_gains(J1 + J2, config.bandwidth_hz)
+    lags = () if ideal_pd else (Gyro(sa.gyro_hz, sa.gyro_damping).ss(),
+                                Torquer(sa.torquer_hz).ss())
+    if ideal_pd:
+        gains = PIDGains(gains.K_R, gains.K_P, 0.0)
+    K = J2 * (TWO_PI * config.reference_hz) ** 2
+    return TwoInertiaLoop(J1, J2, K, 2 * config.damping_ratio * math.sqrt(K * J2), gains,
+                          sensor_body, lags)
+
+
+def cantilever_hz(loop: TwoInertiaLoop, p: float) -> float:
+    """Cantilever interface frequency (Hz) at stiffness factor ``p``."""
+    return math.sqrt(p * loop.K_ref / loop.J2) / TWO_PI

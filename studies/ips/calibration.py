@@ -57,7 +57,7 @@ from arcsec.plants.ips.loops import (
 from arcsec.plants.registry import SHARED_PARAMS
 from arcsec.studies import calibration_targets
 from arcsec.studies.framework.base import SeedComparison, StudyResult, config_dict
-from arcsec.studies.ips.flex_table_4_1 import ROW, table_4_1_residuals
+from arcsec.studies.ips.interface_rows import ROW, table_4_1_residuals
 
 NAME = "calibration"
 TITLE = "Calibration of the lost crew-force amplitude and sensor/actuator dynamics"

@@ -60,14 +60,14 @@ from arcsec.design.loops import PointingLoop, closed_loop_matrices, lead_lag, lo
 from arcsec.design.margins import loop_margins
 from arcsec.design.stiffness import CallableFamily, neutral_stiffness, sweep_and_bisect
 from arcsec.design.timeresponse import simulate_profile
+from arcsec.plants.ips import two_inertia_loop as single
 from arcsec.plants.ips.loops import ARCSEC_PER_RAD, CREW_INPUTS, calibrated, gimbal_loop
 from arcsec.plants.ips.two_inertia_loop import routh_neutral_factor
 from arcsec.plants.registry import plant_params
 from arcsec.studies.framework.base import StudyResult, config_dict
 from arcsec.studies.framework.figures import sweep_figure
 from arcsec.studies.framework.progress import progress
-from arcsec.studies.ips import flex_single_axis as single
-from arcsec.studies.ips import flex_table_4_1 as t41
+from arcsec.studies.ips import interface_rows as t41
 
 NAME = "flex-codesign"
 TITLE = "Least interface stiffness: bisection, CasADi co-design and LMI certificates; " \
@@ -124,7 +124,7 @@ def _single_axis_methods(loop, lo: float, hi: float, decay: float, rtol: float) 
 
 def _single_axis(config: Config) -> pd.DataFrame:
     """All methods on the single-axis loops, where the Routh-Hurwitz answer is exact."""
-    sa_config = single.Config()
+    sa_config = single.SingleAxisCase()
     lo = (sa_config.f_lo_hz / sa_config.reference_hz) ** 2
     hi = (sa_config.f_hi_hz / sa_config.reference_hz) ** 2
     rows = []
@@ -189,11 +189,11 @@ def _row(row, config: Config, sa, offset_cm: float) -> dict:
         row = replace(row, overrides=(("geometry.r4", f"[0, 0, {offset_cm}] cm"),))
     s = t41.setup(row, sa)
     pointing = row.requirement == "pointing"
-    lo, hi = ((t41.pointing_segment(s, sa, t41.Config().pointing_hi_hz)[:2]) if pointing
+    lo, hi = ((t41.pointing_segment(s, sa, t41.POINTING_HI_HZ)[:2]) if pointing
               else (s.factor(row.bandwidth_hz / 20), s.factor(t41.F_HI_HZ)))
     a = config.decay_per_s
     if pointing:
-        bis = t41.pointing_answer(s, sa, t41.Config().pointing_hi_hz)[1]
+        bis = t41.pointing_answer(s, sa, t41.POINTING_HI_HZ)[1]
         locus_p = math.nan
     else:
         bis = sweep_and_bisect(s.family.abscissa, -a, lo, hi, rtol=config.bisection_rtol)

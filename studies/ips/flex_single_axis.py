@@ -31,15 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from arcsec.design.gains import PIDGains
 from arcsec.design.locus import parameter_locus
-from arcsec.design.loops import Gyro, Torquer
 from arcsec.design.stiffness import neutral_stiffness
-from arcsec.plants.ips.gains import table_gains
-from arcsec.plants.ips.loops import calibrated
 from arcsec.plants.ips.two_inertia import break_frequency, inertia_ratio, rate_transfer
 from arcsec.plants.ips.two_inertia_loop import (
+    SingleAxisCase,
     TwoInertiaLoop,
+    cantilever_hz,
+    make_loop,
     pd_noncolocated_neutral_stiffness,
     routh_neutral_factor,
 )
@@ -59,35 +58,8 @@ TWO_PI = 2 * math.pi
 
 
 @dataclass(frozen=True)
-class Config:
-    inertia_1_kgm2: float = 100.4
-    inertia_2_kgm2: float = 5151.0
-    bandwidth_hz: float = 2.0
-    damping_ratio: float = 0.01
-    reference_hz: float = 5.0
-    f_lo_hz: float = 0.05
-    f_hi_hz: float = 100.0
+class Config(SingleAxisCase):
     inertia_ratios: tuple[float, ...] = (1.6, 5.0, 34.0, 70.0)
-
-
-def make_loop(config: Config, sensor_body: int, J1: float | None = None,
-              J2: float | None = None, ideal_pd: bool = False) -> TwoInertiaLoop:
-    """The study's two-inertia loop; gains on ``J1 + J2``; ``ideal_pd``: PD, no gyro or torquer."""
-    J1 = config.inertia_1_kgm2 if J1 is None else J1
-    J2 = config.inertia_2_kgm2 if J2 is None else J2
-    sa = calibrated()
-    gains = table_gains(J1 + J2, config.bandwidth_hz)
-    lags = () if ideal_pd else (Gyro(sa.gyro_hz, sa.gyro_damping).ss(), Torquer(sa.torquer_hz).ss())
-    if ideal_pd:
-        gains = PIDGains(gains.K_R, gains.K_P, 0.0)
-    K = J2 * (TWO_PI * config.reference_hz) ** 2
-    return TwoInertiaLoop(J1, J2, K, 2 * config.damping_ratio * math.sqrt(K * J2), gains,
-                          sensor_body, lags)
-
-
-def cantilever_hz(loop: TwoInertiaLoop, p: float) -> float:
-    """Cantilever interface frequency (Hz) at stiffness factor ``p``."""
-    return math.sqrt(p * loop.K_ref / loop.J2) / TWO_PI
 
 
 def _inertia_drop(config: Config, loop: TwoInertiaLoop) -> pd.DataFrame:

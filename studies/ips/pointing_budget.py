@@ -36,7 +36,7 @@ from arcsec.design.metrics import line_of_sight_metrics
 from arcsec.design.timeresponse import simulate_profile
 from arcsec.plants.ips.loops import CREW_INPUTS, DESIGNS, calibrated, closed_ips, crew_direction
 from arcsec.studies.framework.base import StudyResult, config_dict
-from arcsec.studies.ips import friction_wire, sampling_quantisation, sensor_noise
+from arcsec.studies.ips import friction_model, noise_model, sampling_model
 
 NAME = "pointing-budget"
 TITLE = "Combined pointing budget: crew motion, noise, sampling, quantisation, friction"
@@ -86,16 +86,16 @@ def crew_contribution(option: str, config: Config) -> Contribution:
 def effect_contributions(option: str, config: Config) -> list[Contribution]:
     """Noise, sampling, quantisation and friction lines at the nominal levels of each study."""
     w = config.window_s
-    noise = sensor_noise.noise_contribution(option, window_s=w)
-    sq_cfg = sampling_quantisation.Config(window_s=w)
+    noise = noise_model.noise_contribution(option, window_s=w)
+    sq_cfg = sampling_model.Config(window_s=w)
     gyro_step = sq_cfg.gyro_step_arcsec * RAD_PER_ARCSEC
-    torque_step = sampling_quantisation.torque_step_nm(option, sq_cfg)
-    fs_hz, _ = sampling_quantisation.design_rates(sampling_quantisation.nominal_design(option),
+    torque_step = sampling_model.torque_step_nm(option, sq_cfg)
+    fs_hz, _ = sampling_model.design_rates(sampling_model.nominal_design(option),
                                                   sq_cfg)
-    sampled = sampling_quantisation.sampling_contribution(
+    sampled = sampling_model.sampling_contribution(
         option, fs_hz, gyro_step, torque_step, window_s=w, config=sq_cfg)
-    fr_cfg = friction_wire.Config(window_s=w)
-    friction = friction_wire.friction_contribution(
+    fr_cfg = friction_model.Config(window_s=w)
+    friction = friction_model.friction_contribution(
         option, fr_cfg.coulomb_nominal_nm, fr_cfg.viscous_nominal_nms,
         fr_cfg.harness_nominal_nm_per_rad, window_s=w, config=fr_cfg)
     friction_level = (f"k_w {fr_cfg.harness_nominal_nm_per_rad:g} N*m/rad" if option == "fp"
@@ -106,18 +106,18 @@ def effect_contributions(option: str, config: Config) -> list[Contribution]:
         Contribution("gyro and actuator noise", RANDOM, noise.ape_arcsec, noise.rpe_arcsec,
                      f"APE after {noise.observation_s:g} s (random walk "
                      f"{noise.random_walk_arcsec_per_sqrt_s:.3g} arcsec/sqrt(s))",
-                     sensor_noise.NAME),
+                     "sensor-noise"),
         Contribution("quantisation noise", RANDOM, sampled.noise_ape_arcsec,
                      sampled.noise_rpe_arcsec,
                      f"gyro {sq_cfg.gyro_step_arcsec:g} arcsec, torque {torque_step:.3g} N*m",
-                     sampling_quantisation.NAME),
+                     "sampling-quantisation"),
         Contribution("sampling (extra crew-motion error)", DETERMINISTIC,
                      sampled.crew_extra_ape_arcsec, sampled.crew_extra_rpe_arcsec,
                      f"{fs_hz:g} Hz (the option's design rate), delay "
                      f"{sampled.delay_s * 1e3:.3g} ms",
-                     sampling_quantisation.NAME),
+                     "sampling-quantisation"),
         Contribution("friction and harness", DETERMINISTIC, friction.ape_arcsec,
-                     friction.rpe_arcsec, friction_level, friction_wire.NAME),
+                     friction.rpe_arcsec, friction_level, "friction-wire"),
     ]
 
 
