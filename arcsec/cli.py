@@ -25,8 +25,6 @@ import numpy as np
 from arcsec.plants.params import ParamError
 from arcsec.plants.registry import PLANTS, plant_params
 
-ARCSEC_PER_RAD = 180 / np.pi * 3600
-
 
 def _overrides(pairs: list[str] | None) -> dict[str, str]:
     out = {}

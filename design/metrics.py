@@ -42,8 +42,9 @@ import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
+from arcsec.design.constants import RAD_PER_ARCSEC
+
 #: Radians per arc-second.
-RAD_PER_ARCSEC = math.pi / 648_000.0
 _INDICES = ("peak", "ape", "rms", "mpe", "rpe", "pde")
 _CHUNK_ELEMENTS = 4_000_000
 

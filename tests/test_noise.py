@@ -12,6 +12,7 @@ import pytest
 import scipy.integrate
 from conftest import study_result
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import free_eigenvalue_count
 from arcsec.design.noise import (
     RANDOM_WALK,
@@ -30,7 +31,7 @@ from arcsec.design.noise import (
     split_origin,
     variance_spectrum,
 )
-from arcsec.plants.ips.loops import ARCSEC_PER_RAD, calibrated, gimbal_loop
+from arcsec.plants.ips.loops import calibrated, gimbal_loop
 from arcsec.plants.registry import build_plant, plant_params
 from arcsec.studies.ips.noise_model import (
     LOS,

@@ -19,6 +19,7 @@ import scipy.optimize
 from numpy.testing import assert_allclose
 from threadpoolctl import threadpool_limits
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import (
     Gyro,
     LoopChannel,
@@ -47,7 +48,6 @@ from arcsec.design.timeresponse import simulate_foh
 from arcsec.plants.ips.crew import CrewMotionProfile
 from arcsec.plants.ips.gains import table_gains
 from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
     CREW_INPUTS,
     calibrated,
     crew_direction,

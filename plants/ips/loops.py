@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import CMG, Gyro, LoopChannel, PointingLoop, Torquer, close_loop
 from arcsec.design.timeresponse import simulate_profile
 from arcsec.plants.ips.crew import CrewMotionProfile
@@ -21,7 +22,6 @@ from arcsec.plants.ips.gains import table_gains
 from arcsec.plants.params import ParamSet
 from arcsec.plants.registry import build_plant, plant_params, shared_params
 
-ARCSEC_PER_RAD = 180 / np.pi * 3600
 CREW_INPUTS = ("crew_Fx", "crew_Fy", "crew_Fz")
 
 

@@ -56,12 +56,13 @@ from arcsec.design.codesign import (
     gridded_disk_margin,
     solve_codesign,
 )
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import PointingLoop, closed_loop_matrices, lead_lag, loop_transfer, notch
 from arcsec.design.margins import loop_margins
 from arcsec.design.stiffness import CallableFamily, neutral_stiffness, sweep_and_bisect
 from arcsec.design.timeresponse import simulate_profile
 from arcsec.plants.ips import two_inertia_loop as single
-from arcsec.plants.ips.loops import ARCSEC_PER_RAD, CREW_INPUTS, calibrated, gimbal_loop
+from arcsec.plants.ips.loops import CREW_INPUTS, calibrated, gimbal_loop
 from arcsec.plants.ips.two_inertia_loop import routh_neutral_factor
 from arcsec.plants.registry import plant_params
 from arcsec.studies.framework.base import StudyResult, config_dict

@@ -40,10 +40,7 @@ from arcsec.design.loops import (
     loop_transfer,
 )
 from arcsec.design.margins import loop_margins
-from arcsec.plants.ips.loops import (
-    SensorActuator,
-    calibrated,
-)
+from arcsec.plants.ips.loops import SensorActuator, calibrated
 from arcsec.plants.registry import plant_params
 from arcsec.studies.framework.base import (
     DEVIATES,

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.optimize
 from threadpoolctl import threadpool_limits
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.friction import (
     DescribingFunctionAnalysis,
     FrictionChannel,
@@ -31,7 +32,6 @@ from arcsec.design.lti import spectral_abscissa
 from arcsec.design.metrics import line_of_sight_metrics
 from arcsec.design.timeresponse import simulate_foh
 from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
     CREW_INPUTS,
     DESIGNS,
     SensorActuator,

@@ -57,16 +57,12 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.friction import (
     predict_limit_cycles,
 )
 from arcsec.plants.ips.gains import table_gains
-from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
-    DESIGNS,
-    crew_direction,
-    peak_los_arcsec,
-)
+from arcsec.plants.ips.loops import DESIGNS, crew_direction, peak_los_arcsec
 from arcsec.plants.registry import plant_params
 from arcsec.studies.framework.base import StudyResult, config_dict
 from arcsec.studies.framework.figures import sweep_figure

@@ -18,15 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import close_loop, closed_loop_matrices, free_eigenvalue_count
 from arcsec.design.stiffness import family_from_model, neutral_stiffness, sweep_and_bisect
-from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
-    CREW_INPUTS,
-    SensorActuator,
-    gimbal_loop,
-    pallet_loop,
-)
+from arcsec.plants.ips.loops import CREW_INPUTS, SensorActuator, gimbal_loop, pallet_loop
 from arcsec.plants.registry import build_plant, plant_params, replacement_files
 
 #: Upper end (Hz) of the +-1 arcsec interface-frequency search.

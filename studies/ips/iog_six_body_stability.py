@@ -16,15 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import free_eigenvalue_count
 from arcsec.design.lti import flexible_eigenvalues
-from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
-    CREW_INPUTS,
-    calibrated,
-    crew_direction,
-    gimbal_loop,
-)
+from arcsec.plants.ips.loops import CREW_INPUTS, calibrated, crew_direction, gimbal_loop
 from arcsec.plants.ips.suspension import D_NOMINAL, K_NOMINAL
 from arcsec.plants.registry import build_plant, plant_params
 from arcsec.studies.framework.base import (

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from arcsec.design.constants import ARCSEC_PER_RAD, RAD_PER_ARCSEC
 from arcsec.design.noise import (
     STATIONARY,
     VarianceSpectrum,
@@ -26,7 +27,6 @@ from arcsec.design.noise import (
     variance_spectrum,
 )
 from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
     DESIGNS,
     calibrated,
     closed_ips,
@@ -40,7 +40,6 @@ from arcsec.plants.registry import build_plant, plant_params
 OPTIONS = ("iog", "sepb", "fp")
 LOS = ("los_theta_x", "los_theta_y")
 RAD_PER_DEG_PER_SQRT_H = np.pi / 180 / 60.0       # 1 deg/sqrt(h) in rad/sqrt(s)
-RAD_PER_ARCSEC = 1 / ARCSEC_PER_RAD
 HANDBOOK_PADE_ORDER = 2
 
 

@@ -15,6 +15,7 @@ import numpy as np
 import scipy.optimize
 from threadpoolctl import threadpool_limits
 
+from arcsec.design.constants import ARCSEC_PER_RAD, RAD_PER_ARCSEC
 from arcsec.design.loops import close_loop, free_eigenvalue_count, loop_transfer
 from arcsec.design.margins import LoopMargins, loop_margins
 from arcsec.design.metrics import pointing_metrics
@@ -32,7 +33,6 @@ from arcsec.design.sampled import (
 from arcsec.design.timeresponse import simulate_profile
 from arcsec.plants.ips.crew import CrewMotionProfile
 from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
     CREW_INPUTS,
     DESIGNS,
     calibrated,
@@ -42,7 +42,6 @@ from arcsec.plants.ips.loops import (
 )
 from arcsec.plants.registry import build_plant, plant_params
 
-RAD_PER_ARCSEC = 1.0 / ARCSEC_PER_RAD
 #: Log-spaced grid points of the margin scans (the results match the 2000-point default).
 MARGIN_GRID = 300
 #: Step search: factors on the white-model step, smallest first (2^(1/8) apart, 1/8 to 2).

@@ -52,13 +52,11 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.margins import LoopMargins
 from arcsec.design.sampled import (
     quantisation_noise,
     simulate_sampled,
-)
-from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
 )
 from arcsec.studies.framework.base import StudyResult, config_dict
 from arcsec.studies.framework.figures import sweep_figure

@@ -40,16 +40,14 @@ import numpy as np
 import pandas as pd
 from threadpoolctl import threadpool_limits
 
+from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.noise import (
     frequency_grid,
     monte_carlo_rpe,
     rpe_covariance,
     variance_spectrum,
 )
-from arcsec.plants.ips.loops import (
-    ARCSEC_PER_RAD,
-    DESIGNS,
-)
+from arcsec.plants.ips.loops import DESIGNS
 from arcsec.studies.framework.base import StudyResult, config_dict
 from arcsec.studies.framework.figures import sweep_figure
 from arcsec.studies.ips.noise_model import (
