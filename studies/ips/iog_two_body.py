@@ -166,19 +166,52 @@ def run(config: Config) -> StudyResult:
                      "roots per decoupled set (1/s); stiffness at constant damping ratio", table)
     result.figures["stability_map"] = _stability_map(table[table.case == ""])
 
-    restore = scipy.optimize.brentq(
-        lambda k: _set_abscissae(_variant(model, k, 1.0), loop)["set 1"], 10.0, 15.0,
-        xtol=1e-9)
-    result.comparisons.append(SeedComparison(
-        "set-1 stiffness factor that restores stability", 15.0, restore, "x nominal", 0.05,
-        "L3129-3139", "the seed says 'approximately x15'; the exact set-1 crossing is lower "
-        "(the reference found x11-12 too)", status=DEVIATES))
-    set2_onset = scipy.optimize.brentq(
-        lambda k: _set_abscissae(_variant(model, k, 1.0), loop)["set 2"], 1.0, 10.0,
-        xtol=1e-9)
-    result.notes.append(
-        "As the seed: K x0.8 stable and x0.9 unstable, D x1.5 stable, K_I = 0 stable (set 1, "
-        "L3129-3139). Beyond the seed, which analysed set 1 only: set 2 (telescope yaw with "
-        f"pedestal roll and y translation) goes unstable above x{set2_onset:.3f} nominal "
-        "stiffness, so a stiffer suspension does not stabilise the whole two-body model.")
+    set1 = _first_crossing(lambda k: _set_abscissae(_variant(model, k, 1.0), loop)["set 1"],
+                           rising=False)
+    set2 = _first_crossing(lambda k: _set_abscissae(_variant(model, k, 1.0), loop)["set 2"],
+                           rising=True)
+    if set1 is not None:
+        result.comparisons.append(SeedComparison(
+            "set-1 stiffness factor that restores stability", 15.0, set1, "x nominal", 0.05,
+            "L3129-3139", "the seed says 'approximately x15'; the exact set-1 crossing is lower "
+            "(the reference found x11-12 too)", status=DEVIATES))
+    result.notes.append(_parametric_note(table, set1, set2))
     return result
+
+
+def _first_crossing(abscissa, rising: bool, lo: float = 1.0, hi: float = 100.0,
+                    n_grid: int = 41) -> float | None:
+    """Least stiffness factor in ``(lo, hi]`` where ``abscissa`` (1/s) changes sign, or None.
+
+    ``rising``: from stable (< 0) to unstable; otherwise from unstable to stable.
+    A log grid brackets the first sign change; Brent's method refines it to 1e-9.
+    """
+    grid = np.geomspace(lo, hi, n_grid)
+    values = [abscissa(k) for k in grid]
+    for i in range(n_grid - 1):
+        v0, v1 = values[i], values[i + 1]
+        if (v0 < 0 <= v1) if rising else (v0 >= 0 > v1):
+            return float(scipy.optimize.brentq(abscissa, grid[i], grid[i + 1], xtol=1e-9))
+    return None
+
+
+def _parametric_note(table: pd.DataFrame, set1: float | None, set2: float | None) -> str:
+    """The parametric findings in words, read from the table and the two crossings."""
+    def state(stiffness: float, damping: float, column: str = "set1_stable") -> str:
+        row = table[(table.case == "") & (table.stiffness_factor == stiffness)
+                    & (table.damping_factor == damping)]
+        return "not computed" if row.empty else ("stable" if row.iloc[0][column] else "unstable")
+
+    no_integral = table[table.case == "K_I = 0"].iloc[0]
+    words = [f"set 1 with K x0.8 {state(0.8, 1.0)}, K x0.9 {state(0.9, 1.0)}, "
+             f"D x1.5 {state(1.0, 1.5)}, K_I = 0 "
+             f"{'stable' if no_integral.set1_stable else 'unstable'} (the seed, L3129-3139: "
+             "stable, unstable, stable, stable)"]
+    words.append("set 1 regains stability above " + (f"x{set1:.3f} nominal stiffness"
+                                                      if set1 is not None else
+                                                      "no stiffness factor up to x100"))
+    words.append("set 2 (telescope yaw with pedestal roll and y translation, which the seed "
+                 "did not analyse) " + (f"goes unstable above x{set2:.3f} nominal stiffness"
+                                        if set2 is not None else
+                                        "stays stable up to x100 nominal stiffness"))
+    return "Parametric findings: " + "; ".join(words) + "."
