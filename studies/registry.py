@@ -30,10 +30,10 @@ from arcsec.studies.ips import (
 from arcsec.studies.leveling import leveling
 from arcsec.studies.spinup import spinup_errors
 
-#: In run order: a summarising study (ips-trade) comes after the studies it reads.
+#: In run order: a study that reads others (DEPENDS) comes after them.
 STUDIES: dict[str, ModuleType] = {m.NAME: m for m in (
     plant_checks, gain_functions, crew_spectrum, calibration, iog_look_angle,
     iog_suspension, iog_moment_arm, iog_two_body, iog_six_body_stability, sepb_cm_offset,
-    fp_pointing, flex_single_axis, flex_table_4_1, flex_codesign, iog_slewing, spinup_errors,
-    leveling, payload_sensitivity, sensor_noise, sampling_quantisation, friction_wire,
+    fp_pointing, flex_single_axis, flex_table_4_1, flex_codesign, iog_slewing, leveling,
+    spinup_errors, payload_sensitivity, sensor_noise, sampling_quantisation, friction_wire,
     pointing_budget, ips_trade)}

@@ -74,3 +74,12 @@ def test_no_study_imports_another_study_or_the_runner():
         if others or runner:
             bad.append((name, sorted(others | runner)))
     assert not bad, bad
+
+
+def test_studies_run_after_the_studies_they_read():
+    from arcsec.studies.registry import STUDIES
+
+    order = list(STUDIES)
+    for name, module in STUDIES.items():
+        for dep in getattr(module, "DEPENDS", ()):
+            assert dep in STUDIES and order.index(dep) < order.index(name), (name, dep)

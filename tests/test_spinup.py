@@ -521,6 +521,16 @@ def test_study_checks_against_nonlinear(result):
         + values["spin-up axis excursion: momentum tilt + |beta|"])
 
 
+def test_capsule_budget_uses_the_leveling_design(result, outcomes):
+    """The leveling residual is what the leveling study's design holds, not the seed's claim."""
+    config = study.Config()
+    sims = study_result(outcomes, "leveling-mechanism").tables["simulations"][1]
+    row = sims[(sims.option == config.leveling_option) & (sims.case == config.leveling_case)]
+    _, capsule = result.tables["capsule_budget"]
+    values = dict(zip(capsule["term"], capsule["value"], strict=True))
+    assert values["leveling residual at release"] == float(row.iloc[0].peak_theta_c_deg)
+
+
 def test_error_plan_is_chronological_with_rules(result):
     _, plan = result.tables["error_plan"]
     assert list(plan["order"]) == list(range(1, len(plan) + 1))

@@ -48,8 +48,10 @@ from arcsec.plants.spinning.spinup import (
 )
 from arcsec.plants.units import to_si
 from arcsec.studies.framework.base import DEVIATES, SeedComparison, StudyResult, config_dict
+from arcsec.studies.framework.deps import dependency
 
 NAME = "spinup-errors"
+DEPENDS = ("leveling-mechanism",)
 TITLE = "Spin-up wobble, thrust-misalignment velocity dispersion and the error plan (seed 002)"
 REPRODUCES = ("seed002:H3", "seed002:H4", "seed002:H5", "seed002:H6", "seed002:H7",
               "seed002:H8", "seed002:H9", "seed002:H11", "seed002:H12", "seed002:H13",
@@ -109,9 +111,11 @@ class Config:
     assumed): payload pitch inertia, roll inertia, motor and nozzle offsets chosen so that
     ``lam`` runs from -0.69 to -0.65 (the Fig. B-2 fragments) and ``N`` starts near the
     K = -10,000 reading. Yo-yo: assumed weights and radius. Capsule budget (seed 001): package
-    inertias and spin (Fig. 12 case), tip-off at release, leveling residual (0.01 deg,
-    seed 001's claim until the leveling study exists), assumed spin-up time and jet
-    misalignment, and the 0.1 deg release tolerance.
+    inertias and spin (Fig. 12 case), tip-off at release, the leveling residual at
+    release (read from the ``leveling-mechanism`` study: the peak capsule tilt its
+    design of ``leveling_option`` holds in the ``leveling_case`` simulation, actuator
+    limits enforced), assumed spin-up time and jet misalignment, and the 0.1 deg
+    release tolerance.
     """
 
     spinup_jet_misalignment_rad: float = 0.006
@@ -130,7 +134,8 @@ class Config:
     capsule_tipoff_deg_s: float = 0.1
     capsule_spinup_time_s: float = 5.0
     capsule_jet_misalignment_rad: float = 0.006
-    leveling_residual_deg: float = 0.01
+    leveling_option: str = "option 2 clamped"
+    leveling_case: str = "60 arcmin swing"
     release_tolerance_deg: float = 0.1
 
 
@@ -663,24 +668,36 @@ def _capsule_errors(config: Config, spinup_time_s: float, misalignment_rad: floa
     return spinup_errors(k, misalignment_rad, math.radians(tipoff_deg_s))
 
 
-def _capsule_sweep_row(config: Config, spinup_time_s: float) -> dict:
+def _capsule_sweep_row(config: Config, spinup_time_s: float, leveling_deg: float) -> dict:
     """Worst-case capsule error (deg) and the allowance for each source taken alone.
 
     The axis excursion of one source alone is proportional to it, so the allowance is
     the margin (requirement - leveling residual) over the excursion per unit source.
     """
-    margin = config.release_tolerance_deg - config.leveling_residual_deg
+    margin = config.release_tolerance_deg - leveling_deg
     both = _capsule_errors(config, spinup_time_s, config.capsule_jet_misalignment_rad,
                            config.capsule_tipoff_deg_s)
     per_rad = math.degrees(_capsule_errors(config, spinup_time_s, 1.0, 0.0).max_axis_excursion)
     per_deg_s = math.degrees(_capsule_errors(config, spinup_time_s, 0.0, 1.0).max_axis_excursion)
     return {"spinup_time_s": spinup_time_s,
-            "worst_case_deg": config.leveling_residual_deg
+            "worst_case_deg": leveling_deg
             + math.degrees(both.max_axis_excursion),
             "tipoff_only_deg": config.capsule_tipoff_deg_s * per_deg_s,
             "jet_only_deg": config.capsule_jet_misalignment_rad * per_rad,
             "allowable_jet_misalignment_rad": margin / per_rad,
             "allowable_tipoff_deg_s": margin / per_deg_s}
+
+
+def _leveling_residual_deg(config: Config) -> float:
+    """Capsule tilt at release (deg) the leveling design holds: the leveling study's peak
+    tilt after its 30 s capture, for the configured option and swing case."""
+    sims = dependency("leveling-mechanism").tables["simulations"][1]
+    row = sims[(sims.option == config.leveling_option) & (sims.case == config.leveling_case)]
+    if row.empty:
+        raise ValueError(f"leveling-mechanism has no simulation '{config.leveling_case}' of "
+                         f"'{config.leveling_option}' (have: "
+                         f"{sorted(set(zip(sims.option, sims.case, strict=True)))})")
+    return float(row.iloc[0].peak_theta_c_deg)
 
 
 def _capsule_budget(config: Config, result: StudyResult) -> None:
@@ -693,11 +710,11 @@ def _capsule_budget(config: Config, result: StudyResult) -> None:
     t = np.linspace(0.0, t1 + 1.05 * period, 3001)
     run = _spinup_run(body, s0, t1, gamma, math.radians(config.capsule_tipoff_deg_s), t)
     sim_max = float(np.abs(run.alpha_I()[run.t_s >= t1]).max())
-    lev = config.leveling_residual_deg
+    lev = _leveling_residual_deg(config)
     spin_deg = math.degrees(err.max_axis_excursion)
     rows = [
-        ("leveling residual at release", lev, "input (seed 001's claim until the leveling "
-         "study exists)"),
+        ("leveling residual at release", lev, f"leveling-mechanism: peak capsule tilt, "
+         f"{config.leveling_option}, {config.leveling_case} (seed 001 claims 0.01 deg)"),
         ("spin-up wobble |beta|", math.degrees(abs(err.beta)), "eq (21)"),
         ("spin-up spin-axis displacement |alpha_I|", math.degrees(abs(err.alpha_I)), "eq (26)"),
         ("momentum tilt", math.degrees(abs(err.momentum_direction)), "vector sum (phase known)"),
@@ -715,14 +732,14 @@ def _capsule_budget(config: Config, result: StudyResult) -> None:
                      f" Hz, tip-off {config.capsule_tipoff_deg_s:g} deg/s (seed 001), spin-up "
                      f"{t1:g} s (assumed), jet misalignment {gamma:g} rad (assumed)",
                      pd.DataFrame(rows, columns=["term", "value", "rule"]))
-    sweep = pd.DataFrame([_capsule_sweep_row(config, tt)
+    sweep = pd.DataFrame([_capsule_sweep_row(config, tt, lev)
                           for tt in (0.25, 0.5, 1.0, 2.0, 5.0, 10.0)])
     result.add_table("capsule_spinup_time", "Capsule worst-case attitude error at the start of "
                      "measurement vs spin-up time (s): both sources, each alone (deg), and the "
                      "allowance of each source alone (rad, deg/s) within the "
                      f"{config.release_tolerance_deg:g} deg tolerance after the leveling "
                      "residual", sweep)
-    at_t1 = _capsule_sweep_row(config, t1)
+    at_t1 = _capsule_sweep_row(config, t1, lev)
     result.notes.append(
         f"Capsule: within the {config.release_tolerance_deg:g} deg tolerance, a {t1:g} s spin-up "
         f"allows a jet misalignment of {at_t1['allowable_jet_misalignment_rad']:.5f} rad with no "
