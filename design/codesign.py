@@ -39,7 +39,17 @@ from arcsec.design.freqresp import SisoResponse
 
 @dataclass(frozen=True)
 class Constraint:
-    """``function(x) >= 0`` is feasible; ``description`` states what and in which unit."""
+    """A scalar constraint: ``function(x) >= 0`` is feasible.
+
+    Attributes
+    ----------
+    name : str
+        Key of the constraint in :attr:`CodesignResult.constraints`.
+    function : callable
+        ``function(x) -> float`` on the log-variables ``x``; NaN marks an evaluation error.
+    description : str, optional
+        What the value is and in which unit.
+    """
 
     name: str
     function: Callable[[np.ndarray], float]
@@ -50,7 +60,18 @@ class Constraint:
 class CodesignProblem:
     """Minimise ``sum(cost * exp(x))`` over ``lower <= x <= upper`` subject to every constraint.
 
-    ``x`` holds logs of positive quantities (named in ``variables``).
+    Attributes
+    ----------
+    variables : tuple of str
+        Names of the positive quantities whose logs ``x`` are (e.g. a stiffness factor).
+    x0 : tuple of float
+        Starting point, log units (every constraint must be finite there).
+    lower, upper : tuple of float
+        Box bounds on ``x``, log units.
+    cost : tuple of float
+        Cost weights ``c_i`` per unit of each quantity ``exp(x_i)``.
+    constraints : tuple of Constraint
+        The constraints ``g_i(x) >= 0``.
     """
 
     variables: tuple[str, ...]
@@ -65,9 +86,24 @@ class CodesignProblem:
 class CodesignResult:
     """IPOPT's answer: ``x``, the constraint values there, status and effort.
 
-    ``evaluations`` counts calls of the constraint functions (finite
-    differences included); ``iterations`` are IPOPT iterations; ``tol`` the
-    constraint-violation tolerance the solver worked to.
+    Attributes
+    ----------
+    x : numpy.ndarray
+        Optimum in log units.
+    constraints : dict of str to float
+        Each constraint's value at ``x`` (its unit: the constraint's description).
+    success : bool
+        IPOPT's success flag.
+    status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT iterations.
+    evaluations : int
+        Calls of the constraint functions, finite differences included.
+    seconds : float
+        Wall-clock time of the solve, s.
+    tol : float
+        Constraint-violation tolerance the solver worked to (constraint units).
     """
 
     x: np.ndarray
@@ -85,6 +121,13 @@ class CodesignResult:
         return all(v >= -self.tol for v in self.constraints.values())
 
     def to_dict(self) -> dict:
+        """The result as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            Every attribute, ``x`` as a list.
+        """
         return {"x": self.x.tolist(), "constraints": self.constraints, "success": self.success,
                 "status": self.status, "iterations": self.iterations,
                 "evaluations": self.evaluations, "seconds": self.seconds, "tol": self.tol}
@@ -121,12 +164,28 @@ def solve_codesign(problem: CodesignProblem, *, tol: float = 1e-6, max_iter: int
                    fd_step: float = 1e-4, fd_method: str = "smoothing") -> CodesignResult:
     """Solve ``problem`` with IPOPT; constraint derivatives by finite differences.
 
-    ``fd_step`` is the difference step in the units of ``x``; ``fd_method`` a
-    CasADi scheme: "smoothing" (default, avoids non-finite samples) or
-    "forward" (one sample per variable, towards larger x: enough when larger
-    x keeps the certificate, as a stiffer interface does near the boundary).
     IPOPT stops at ``tol`` or, after three iterations at 100 ``tol``
     ("acceptable"). Start from a point where every constraint is finite.
+
+    Parameters
+    ----------
+    problem : CodesignProblem
+        The problem.
+    tol : float, optional
+        IPOPT's optimality and constraint-violation tolerance (constraint units).
+    max_iter : int, optional
+        IPOPT iteration limit.
+    fd_step : float, optional
+        Finite-difference step, in the units of ``x`` (log units).
+    fd_method : str, optional
+        CasADi scheme: "smoothing" (avoids non-finite samples) or "forward" (one
+        sample per variable, towards larger x: enough when larger x keeps the
+        certificate, as a stiffer interface does near the boundary).
+
+    Returns
+    -------
+    CodesignResult
+        The optimum, the constraint values there, IPOPT's status and the effort.
     """
     start = time.perf_counter()
     n = len(problem.variables)
@@ -152,10 +211,22 @@ def solve_codesign(problem: CodesignProblem, *, tol: float = 1e-6, max_iter: int
 
 def certificate_constraint(matrix_of: Callable[[np.ndarray], np.ndarray], n_rigid: int,
                            decay: float) -> Constraint:
-    """Lyapunov margin of ``matrix_of(x)`` with decay rate ``decay`` (1/s); NaN when uncertified.
+    """Lyapunov margin of ``matrix_of(x)`` with decay rate ``decay``; NaN when uncertified.
 
-    ``matrix_of(x)`` is the closed-loop state matrix, ``n_rigid`` its free
-    eigenvalues at the origin.
+    Parameters
+    ----------
+    matrix_of : callable
+        ``matrix_of(x)`` gives the closed-loop state matrix (1/s) at the log-variables ``x``.
+    n_rigid : int
+        Number of its free eigenvalues at the origin.
+    decay : float
+        Decay rate the certificate must prove, 1/s.
+
+    Returns
+    -------
+    Constraint
+        ``lyapunov_certificate``: the margin of
+        :func:`design.certificates.flexible_certificate` (dimensionless).
     """
     def margin(x):
         cert = flexible_certificate(matrix_of(x), n_rigid, decay)
@@ -166,10 +237,22 @@ def certificate_constraint(matrix_of: Callable[[np.ndarray], np.ndarray], n_rigi
 
 
 def gridded_disk_margin(loops: Sequence, omega: np.ndarray) -> float:
-    """Smallest balanced disk margin ``alpha`` of the SISO ``loops`` on the grid ``omega`` (rad/s).
+    """Smallest balanced disk margin ``alpha`` of the SISO ``loops`` on the grid ``omega``.
 
     ``1 / max |1/(1 + L) - 1/2|`` per loop (skew 0); the grid does not decide
     stability, so pair it with a certificate.
+
+    Parameters
+    ----------
+    loops : sequence
+        SISO loop transfers (anything :class:`design.freqresp.SisoResponse` accepts).
+    omega : numpy.ndarray
+        Frequency grid, rad/s.
+
+    Returns
+    -------
+    float
+        The smallest ``alpha`` over the loops (dimensionless).
     """
     worst = np.inf
     for L in loops:

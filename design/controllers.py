@@ -18,17 +18,37 @@ def pd_rolloff_controller(inertia_kgm2: float, crossover_hz: float, *,
                           name: str = "pd_rolloff") -> control.StateSpace:
     """PD + second-order roll-off ``K(s) = (kp + kd s) w_r² / (s² + 2 z_r w_r s + w_r²)``.
 
-    The roll-off sits at ``w_r = rolloff_ratio * w_c`` (w_c = 2 pi crossover_hz,
-    rad/s) with damping ``rolloff_damping``. ``kp`` (N·m/rad) and ``kd``
-    (N·m·s/rad) are chosen so that on the rigid body ``J s²`` (J in kg·m²) the
-    loop ``K/(J s²)`` has ``|L(j w_c)| = 1`` and phase ``-180° + phase_margin_deg``:
-    the lead angle ``atan(kd w_c / kp)`` equals the phase margin plus the roll-off lag
-    at w_c, and must stay below 90°.
+    ``kp`` (N·m/rad) and ``kd`` (N·m·s/rad) are chosen so that on the rigid body
+    ``J s²`` the loop ``K/(J s²)`` has ``|L(j w_c)| = 1`` and phase
+    ``-180° + phase_margin_deg``: the lead angle ``atan(kd w_c / kp)`` equals the
+    phase margin plus the roll-off lag at w_c, and must stay below 90°.
 
-    Returns a control.StateSpace with input ``angle_error`` (rad, reference
-    minus measured angle), output ``torque`` (N·m) and states ``filtered_error``
-    (rad) and ``filtered_error_rate`` (rad/s). Use with negative feedback:
-    ``L = K * G`` and closed loop ``feedback(L, 1)``.
+    Parameters
+    ----------
+    inertia_kgm2 : float
+        Rigid-body inertia ``J``, kg*m^2 (> 0).
+    crossover_hz : float
+        Crossover frequency of the rigid loop, Hz (> 0); ``w_c = 2 pi crossover_hz`` rad/s.
+    phase_margin_deg : float, optional
+        Phase margin of the rigid loop at crossover, degrees.
+    rolloff_ratio : float, optional
+        Roll-off frequency over crossover, ``w_r / w_c`` (dimensionless, > 0).
+    rolloff_damping : float, optional
+        Damping ratio ``z_r`` of the roll-off (dimensionless, > 0).
+    name : str, optional
+        System name of the returned StateSpace.
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``angle_error`` (rad, reference minus measured angle), output ``torque``
+        (N*m), states ``filtered_error`` (rad) and ``filtered_error_rate`` (rad/s).
+        Use with negative feedback: ``L = K * G`` and closed loop ``feedback(L, 1)``.
+
+    Raises
+    ------
+    ValueError
+        If a size is not positive, or the phase margin needs 90° of lead or more.
     """
     if not (inertia_kgm2 > 0 and crossover_hz > 0 and rolloff_ratio > 0 and rolloff_damping > 0):
         raise ValueError("inertia, crossover, roll-off ratio and damping must be positive")

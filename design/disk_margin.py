@@ -35,9 +35,20 @@ def _disk_function(value):
 def channel_disk_margin(L, closed_poles: np.ndarray, n_log: int = 300) -> float:
     """Balanced disk margin ``alpha`` of a SISO loop transfer ``L`` whose closed loop is stable.
 
-    ``closed_poles`` (1/s) are the closed-loop eigenvalues (rigid ones may be
-    left in: roots at the origin are ignored by the grid); ``n_log`` is the
-    number of logarithmic grid points besides those clustered at lightly damped roots.
+    Parameters
+    ----------
+    L : control.StateSpace or tuple
+        SISO loop transfer (anything :class:`design.freqresp.SisoResponse` accepts).
+    closed_poles : numpy.ndarray
+        Closed-loop eigenvalues, 1/s (rigid ones may be left in: roots at the
+        origin are ignored by the grid).
+    n_log : int, optional
+        Number of logarithmic grid points besides those clustered at lightly damped roots.
+
+    Returns
+    -------
+    float
+        ``alpha = 1 / max_ω |S(jω) - 1/2|`` (dimensionless).
     """
     resp = SisoResponse(L)
     grid = frequency_grid(resp.poles, closed_poles, n_log=n_log, origin_tol=resp.origin_tol)
@@ -58,8 +69,23 @@ def worst_channel_disk_margin(plant, loop: PointingLoop, closed_poles: np.ndarra
                               n_log: int = 300) -> float:
     """Smallest balanced disk margin over the channels of ``loop``, each broken at its actuator.
 
-    The other channels stay closed (loop-at-a-time). The closed loop must be
-    stable; ``closed_poles`` are its eigenvalues (1/s).
+    The other channels stay closed (loop-at-a-time).
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Open-loop plant the loop is closed around.
+    loop : PointingLoop
+        The multi-channel loop (sensors, controllers, actuators).
+    closed_poles : numpy.ndarray
+        Eigenvalues of the closed loop, 1/s; the closed loop must be stable.
+    n_log : int, optional
+        Number of logarithmic grid points per channel (see :func:`channel_disk_margin`).
+
+    Returns
+    -------
+    float
+        The smallest balanced disk margin ``alpha`` (dimensionless).
     """
     return min(channel_disk_margin(loop_transfer(plant, loop, "actuator", i), closed_poles,
                                    n_log) for i in range(len(loop.channels)))

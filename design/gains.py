@@ -17,29 +17,79 @@ import scipy.optimize
 
 @dataclass(frozen=True)
 class PIDGains:
-    """Rate, position and integral gains of one axis (SI units)."""
+    """Rate, position and integral gains of one axis (SI units).
+
+    Attributes
+    ----------
+    K_R : float
+        Rate gain, N*m*s/rad.
+    K_P : float
+        Position gain, N*m/rad.
+    K_I : float
+        Integral gain, N*m/(rad*s).
+    """
 
     K_R: float
     K_P: float
     K_I: float
 
     def to_dict(self) -> dict:
+        """The gains keyed by name with their units.
+
+        Returns
+        -------
+        dict
+            ``K_R_Nms_per_rad`` (N*m*s/rad), ``K_P_Nm_per_rad`` (N*m/rad) and
+            ``K_I_Nm_per_rad_s`` (N*m/(rad*s)).
+        """
         return {"K_R_Nms_per_rad": self.K_R, "K_P_Nm_per_rad": self.K_P,
                 "K_I_Nm_per_rad_s": self.K_I}
 
 
 def torque_ratio(inertia_kgm2: float, gains: PIDGains, freq_hz) -> np.ndarray:
-    """|T_C/T_D| of the rigid axis at the given frequencies (Hz)."""
+    """|T_C/T_D| of the rigid axis at the given frequencies.
+
+    Parameters
+    ----------
+    inertia_kgm2 : float
+        Axis inertia ``J``, kg*m^2.
+    gains : PIDGains
+        Rate, position and integral gains (SI).
+    freq_hz : float or array_like
+        Frequencies, Hz.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``|T_C/T_D|`` (dimensionless) at each frequency.
+    """
     s = 2j * np.pi * np.asarray(freq_hz, dtype=float)
     num = gains.K_R * s**2 + gains.K_P * s + gains.K_I
     return np.abs(num / (inertia_kgm2 * s**3 + num))
 
 
 def bandwidth_hz(inertia_kgm2: float, gains: PIDGains) -> float:
-    """The seed's loop bandwidth: the -3 dB point of |T_C/T_D| (Hz), found numerically.
+    """The seed's loop bandwidth: the -3 dB point of |T_C/T_D|, found numerically.
 
     Scans a logarithmic grid for the first fall through 1/sqrt(2) after the
     low-frequency region, then refines it with Brent's method to 1e-12 relative.
+
+    Parameters
+    ----------
+    inertia_kgm2 : float
+        Axis inertia ``J``, kg*m^2 (> 0).
+    gains : PIDGains
+        Rate, position and integral gains (SI).
+
+    Returns
+    -------
+    float
+        Bandwidth, Hz.
+
+    Raises
+    ------
+    ValueError
+        If the inertia is not positive or the torque ratio never falls to -3 dB.
     """
     J = float(inertia_kgm2)
     if J <= 0:

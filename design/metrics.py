@@ -53,9 +53,28 @@ class PointingMetrics:
     """Pointing indices of one error signal (an axis, or the norm of a vector error).
 
     Stored in rad; every ``<index>_rad`` has an ``<index>_arcsec`` property.
-    ``window_s`` is the window Dt (s), ``drift_separation_s`` the PDE window
-    separation (s), ``duration_s`` the observation length (s). ``pde_rad`` is
-    NaN when two windows that far apart do not fit in the record.
+
+    Attributes
+    ----------
+    name : str
+        Name of the signal (axis name, or ``"los"`` for the vector norm).
+    window_s : float
+        The window Dt, s.
+    drift_separation_s : float
+        Separation of the two PDE windows, s.
+    duration_s : float
+        Observation length ``T``, s.
+    peak_rad : float
+        ``max_t |e(t)|`` (also the APE), rad.
+    rms_rad : float
+        ``sqrt((1/T) int |e|^2 dt)``, rad.
+    mpe_rad : float
+        Largest window mean, rad.
+    rpe_rad : float
+        Largest deviation from the window mean within a window, rad.
+    pde_rad : float
+        Largest change of the window mean over ``drift_separation_s``, rad; NaN when
+        two windows that far apart do not fit in the record.
     """
 
     name: str
@@ -75,30 +94,43 @@ class PointingMetrics:
 
     @property
     def peak_arcsec(self) -> float:
+        """Peak |e|, arcsec."""
         return self.peak_rad / RAD_PER_ARCSEC
 
     @property
     def ape_arcsec(self) -> float:
+        """APE (the peak |e|), arcsec."""
         return self.ape_rad / RAD_PER_ARCSEC
 
     @property
     def rms_arcsec(self) -> float:
+        """RMS error, arcsec."""
         return self.rms_rad / RAD_PER_ARCSEC
 
     @property
     def mpe_arcsec(self) -> float:
+        """Mean performance error, arcsec."""
         return self.mpe_rad / RAD_PER_ARCSEC
 
     @property
     def rpe_arcsec(self) -> float:
+        """Relative performance error, arcsec."""
         return self.rpe_rad / RAD_PER_ARCSEC
 
     @property
     def pde_arcsec(self) -> float:
+        """Performance drift error, arcsec (NaN when it does not fit)."""
         return self.pde_rad / RAD_PER_ARCSEC
 
     def to_dict(self) -> dict[str, float | str]:
-        """Name, window settings and each index in rad, arcsec (``peak_rad``, ``peak_arcsec``)."""
+        """Name, window settings and each index in rad and arcsec.
+
+        Returns
+        -------
+        dict
+            ``name``, ``window_s``, ``drift_separation_s``, ``duration_s`` (s) and, per
+            index, ``<index>_rad`` (rad) and ``<index>_arcsec`` (arcsec), e.g. ``peak_rad``.
+        """
         out: dict[str, float | str] = {
             k: v for k, v in asdict(self).items() if not k.endswith("_rad")}
         for index in _INDICES:
@@ -109,16 +141,37 @@ class PointingMetrics:
 
 @dataclass(frozen=True)
 class LineOfSightMetrics:
-    """Per-axis metrics and those of the line-of-sight vector norm (``los``)."""
+    """Per-axis metrics and those of the line-of-sight vector norm.
+
+    Attributes
+    ----------
+    axes : tuple of PointingMetrics
+        One entry per axis (rad).
+    los : PointingMetrics
+        Metrics of the Euclidean norm of the error vector, named ``"los"`` (rad).
+    """
 
     axes: tuple[PointingMetrics, ...]
     los: PointingMetrics
 
     def to_dict(self) -> dict[str, dict[str, float | str]]:
+        """Every axis's and the norm's :meth:`PointingMetrics.to_dict`, keyed by name.
+
+        Returns
+        -------
+        dict
+            ``{name: metrics dict}`` (rad and arcsec, see :meth:`PointingMetrics.to_dict`).
+        """
         return {m.name: m.to_dict() for m in (*self.axes, self.los)}
 
     def to_dataframe(self):
-        """One row per axis and one for the norm, indexed by name."""
+        """One row per axis and one for the norm, indexed by name.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns as in :meth:`PointingMetrics.to_dict` (rad, arcsec, s).
+        """
         import pandas as pd
 
         return pd.DataFrame([m.to_dict() for m in (*self.axes, self.los)]).set_index("name")
@@ -178,12 +231,33 @@ def _rpe(e: np.ndarray, means: np.ndarray, w: int) -> float:
 
 def pointing_metrics(t, e, window_s: float, *, drift_separation_s: float | None = None,
                      name: str = "e") -> PointingMetrics:
-    """Peak, RMS, MPE, RPE and PDE (module docstring) of the error ``e`` (rad) on ``t`` (s).
+    """Peak, RMS, MPE, RPE and PDE (module docstring) of the error ``e`` on ``t``.
 
-    ``e`` has shape (N,) for one axis or (N, k) for a vector error (norms).
-    ``t`` must be uniform; ``window_s`` and ``drift_separation_s`` (default
-    ``window_s``) must be whole multiples of its step, the window at most the
-    record length.
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s; shape (N,), N >= 2, uniform and increasing.
+    e : array_like
+        Pointing error, rad; shape (N,) for one axis or (N, k) for a vector error
+        (indices of its Euclidean norm).
+    window_s : float
+        Window length Dt, s; a whole multiple of the step, at most the record length.
+    drift_separation_s : float, optional
+        Separation of the PDE windows, s (default ``window_s``); a whole multiple of the step.
+    name : str, optional
+        Name stored in the result.
+
+    Returns
+    -------
+    PointingMetrics
+        The indices, rad.
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not match, a value is not finite, ``t`` is not uniform and
+        increasing, or a window length is not a whole multiple of the step or is
+        longer than the record.
     """
     t = np.asarray(t, dtype=float)
     e = np.asarray(e, dtype=float)
@@ -220,7 +294,32 @@ def pointing_metrics(t, e, window_s: float, *, drift_separation_s: float | None 
 
 def line_of_sight_metrics(t, e, window_s: float, *, axis_names: Sequence[str] = ("x", "y"),
                           drift_separation_s: float | None = None) -> LineOfSightMetrics:
-    """Metrics of each column of ``e`` (N, k) (rad) and of the vector norm (named "los")."""
+    """Metrics of each column of ``e`` and of the vector norm (named "los").
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times, s; shape (N,), uniform and increasing.
+    e : array_like
+        Pointing error, rad; shape (N, k) with one column per axis.
+    window_s : float
+        Window length Dt, s (see :func:`pointing_metrics`).
+    axis_names : sequence of str, optional
+        Names of the k columns.
+    drift_separation_s : float, optional
+        Separation of the PDE windows, s (default ``window_s``).
+
+    Returns
+    -------
+    LineOfSightMetrics
+        Per-axis metrics and those of the norm, rad.
+
+    Raises
+    ------
+    ValueError
+        If ``e`` is not (N, k) with k the number of axis names (and as
+        :func:`pointing_metrics` raises).
+    """
     e = np.asarray(e, dtype=float)
     if e.ndim != 2 or e.shape[1] != len(axis_names):
         raise ValueError(f"e must have shape (N, {len(axis_names)}), got {e.shape}")

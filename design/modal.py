@@ -24,14 +24,33 @@ from arcsec.design.lti import flexible_eigenvalues
 def damping_table(A, *, n_rigid: int = 0, names=None) -> pd.DataFrame:
     """Eigenvalues of ``A`` (matrix or control.StateSpace) as a table sorted by frequency.
 
-    Complex pairs give one row (the ``Im > 0`` member). Columns: ``eigenvalue``
-    (1/s), ``freq_hz`` (undamped natural frequency |λ|/2π), ``damped_freq_hz``
-    (|Im λ|/2π), ``damping_ratio`` (-Re λ/|λ|, NaN at the origin),
-    ``time_constant_s`` (-1/Re λ; negative for growing modes, inf on the
-    axis) and, with ``names`` (default: the StateSpace state names),
-    ``dominant_state``, the state with the largest participation factor
-    |v_i w_i| (right and left eigenvectors, independent of state scaling).
-    The ``n_rigid`` eigenvalues nearest the origin are dropped.
+    Complex pairs give one row (the ``Im > 0`` member).
+
+    Parameters
+    ----------
+    A : array_like or control.StateSpace
+        State matrix (1/s), or a system whose ``A`` is used.
+    n_rigid : int, optional
+        Number of eigenvalues nearest the origin (rigid modes) to drop.
+    names : sequence of str, optional
+        State names for ``dominant_state`` (default: the StateSpace state names).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``eigenvalue`` (1/s), ``freq_hz`` (undamped natural frequency
+        |λ|/2π, Hz), ``damped_freq_hz`` (|Im λ|/2π, Hz), ``damping_ratio``
+        (-Re λ/|λ|, NaN at the origin), ``time_constant_s`` (-1/Re λ, s; negative for
+        growing modes, inf on the axis) and, when names are known, ``dominant_state``,
+        the state with the largest participation factor |v_i w_i| (right and left
+        eigenvectors, independent of state scaling).
+
+    Raises
+    ------
+    ValueError
+        If ``names`` has the wrong length (the rigid-eigenvalue check in
+        :func:`design.lti.flexible_eigenvalues` raises too when the dropped
+        eigenvalues are not near the origin).
     """
     if isinstance(A, control.StateSpace):
         names = list(A.state_labels) if names is None else names
@@ -60,14 +79,30 @@ def damping_table(A, *, n_rigid: int = 0, names=None) -> pd.DataFrame:
 
 
 def closed_loop_bandwidth(T, *, drop_db: float = 3.0, omega=None) -> float:
-    """Bandwidth (Hz) of a SISO closed-loop transfer ``T``: the first frequency
-    where ``|T(jω)|`` falls ``drop_db`` dB below ``|T(0)|``.
+    """Bandwidth of a SISO closed-loop transfer ``T``: the first frequency where
+    ``|T(jω)|`` falls ``drop_db`` dB below ``|T(0)|``.
 
-    ``T`` is a control.StateSpace or ``(A, B, C, D)``. The crossing is located
-    on ``omega`` (rad/s; default: the clustered grid of
-    :meth:`SisoResponse.default_grid`) and refined by Brent's method to 1e-12
-    relative. Returns inf when ``|T|`` never falls that far on the grid.
-    Raises ValueError when ``T`` has a pole at the origin or zero DC gain.
+    The crossing is located on the grid and refined by Brent's method to 1e-12 relative.
+
+    Parameters
+    ----------
+    T : control.StateSpace or tuple
+        SISO closed-loop transfer, or ``(A, B, C, D)``.
+    drop_db : float, optional
+        Drop below the DC gain that defines the bandwidth, dB.
+    omega : array_like, optional
+        Search grid, rad/s (default: the clustered grid of :meth:`SisoResponse.default_grid`).
+
+    Returns
+    -------
+    float
+        Bandwidth, Hz; inf when ``|T|`` never falls that far on the grid.
+
+    Raises
+    ------
+    ValueError
+        If ``T`` has a pole at the origin or zero DC gain, or ``|T|`` is already below
+        the level at the lowest grid frequency.
     """
     resp = SisoResponse(T)
     if resp.pole_at_origin:

@@ -132,15 +132,26 @@ _EPS = _EpsRational.make((Fraction(0), Fraction(1)), (Fraction(1),))
 class RouthResult:
     """Routh array of a polynomial and its root counts.
 
-    ``coefficients`` are the exact input coefficients (highest power first) with
-    leading zeros and roots at the origin removed; ``array`` has one row per
-    power ``s^n .. s^0`` with the ε → 0+ limits of the entries (±inf where an
-    entry diverges, 0 for an ε placeholder) and ``first_column_signs`` their
-    signs as ε → 0+ (ε counts as positive). ``epsilon_rows`` and
-    ``auxiliary_rows`` list the powers of s whose row needed ε or the
-    auxiliary-polynomial derivative. ``n_rhp``, ``n_imaginary`` (origin
-    included) and ``n_lhp`` count roots of the original polynomial with
-    multiplicity.
+    Attributes
+    ----------
+    coefficients : tuple of Fraction
+        The exact input coefficients (highest power first) with leading zeros and
+        roots at the origin removed.
+    array : tuple of tuple of float
+        One row per power ``s^n .. s^0`` with the ε → 0+ limits of the entries
+        (±inf where an entry diverges, 0 for an ε placeholder).
+    first_column_signs : tuple of int
+        Signs of the first column as ε → 0+ (ε counts as positive).
+    epsilon_rows : tuple of int
+        Powers of s whose row needed ε.
+    auxiliary_rows : tuple of int
+        Powers of s whose row became the auxiliary-polynomial derivative.
+    n_rhp : int
+        Roots of the original polynomial in the open right half-plane, with multiplicity.
+    n_imaginary : int
+        Roots on the imaginary axis, origin included, with multiplicity.
+    n_lhp : int
+        Roots in the open left half-plane, with multiplicity.
     """
 
     coefficients: tuple[Fraction, ...]
@@ -154,6 +165,7 @@ class RouthResult:
 
     @property
     def degree(self) -> int:
+        """Degree of the original polynomial (number of roots)."""
         return self.n_rhp + self.n_imaginary + self.n_lhp
 
     @property
@@ -167,6 +179,13 @@ class RouthResult:
         return _sign_changes(self.first_column_signs)
 
     def to_dict(self) -> dict:
+        """The result as JSON-ready lists and numbers.
+
+        Returns
+        -------
+        dict
+            Every attribute, coefficients as floats and tuples as lists.
+        """
         return {"coefficients": [float(c) for c in self.coefficients],
                 "array": [list(r) for r in self.array],
                 "first_column_signs": list(self.first_column_signs),
@@ -264,7 +283,21 @@ def _counts(coeffs: list[Fraction]) -> tuple[int, int]:
 def routh_array(coeffs) -> RouthResult:
     """Routh array and root counts of ``coeffs[0] s^n + ... + coeffs[n]``.
 
-    ``coeffs`` are real numbers (int, float, Fraction), highest power first.
+    Parameters
+    ----------
+    coeffs : sequence of int, float or Fraction
+        Real, finite coefficients, highest power first (units of the polynomial's
+        variable do not matter; only signs and ratios enter).
+
+    Returns
+    -------
+    RouthResult
+        The array, its first-column signs and the exact root counts.
+
+    Raises
+    ------
+    ValueError
+        If every coefficient is zero (a non-finite coefficient raises ValueError too).
     """
     values = [_fraction(c) for c in coeffs]
     while values and values[0] == 0:

@@ -22,7 +22,20 @@ import scipy.sparse.csgraph
 
 @dataclass(frozen=True)
 class StateBlock:
-    """A set of states, its sub-matrix eigenvalues (1/s) and monic characteristic polynomial."""
+    """A set of states, its sub-matrix eigenvalues and monic characteristic polynomial.
+
+    Attributes
+    ----------
+    states : tuple of str
+        Names of the states in the block.
+    indices : tuple of int
+        Their indices in the state vector.
+    eigenvalues : numpy.ndarray
+        Eigenvalues of the block's sub-matrix, 1/s.
+    monic_poly : numpy.ndarray
+        Coefficients of its monic characteristic polynomial, highest power first
+        (coefficient of ``s^k`` in 1/s^(n-k)).
+    """
 
     states: tuple[str, ...]
     indices: tuple[int, ...]
@@ -48,17 +61,66 @@ def _blocks(A: np.ndarray, names, connection: str, rtol: float) -> list[StateBlo
 
 
 def coupled_sets(A: np.ndarray, names, rtol: float = 1e-12) -> list[StateBlock]:
-    """Connected components of the undirected coupling graph of ``A``."""
+    """Connected components of the undirected coupling graph of ``A``.
+
+    Parameters
+    ----------
+    A : array_like
+        State matrix, 1/s (square).
+    names : sequence of str
+        State names, one per row of ``A``.
+    rtol : float, optional
+        Entries below ``rtol * max(1, max|A|)`` count as zero.
+
+    Returns
+    -------
+    list of StateBlock
+        The sets, ordered by their first state index.
+    """
     return _blocks(np.asarray(A, float), list(names), "weak", rtol)
 
 
 def triangular_blocks(A: np.ndarray, names, rtol: float = 1e-12) -> list[StateBlock]:
-    """Strongly connected components of the directed coupling graph of ``A``."""
+    """Strongly connected components of the directed coupling graph of ``A``.
+
+    Parameters
+    ----------
+    A : array_like
+        State matrix, 1/s (square).
+    names : sequence of str
+        State names, one per row of ``A``.
+    rtol : float, optional
+        Entries below ``rtol * max(1, max|A|)`` count as zero.
+
+    Returns
+    -------
+    list of StateBlock
+        The blocks, ordered by their first state index; the characteristic polynomial
+        of ``A`` is the product of their ``monic_poly``.
+    """
     return _blocks(np.asarray(A, float), list(names), "strong", rtol)
 
 
 def block_containing(blocks: list[StateBlock], state: str) -> StateBlock:
-    """The block that holds ``state``."""
+    """The block that holds ``state``.
+
+    Parameters
+    ----------
+    blocks : list of StateBlock
+        Blocks from :func:`coupled_sets` or :func:`triangular_blocks`.
+    state : str
+        State name.
+
+    Returns
+    -------
+    StateBlock
+        The first block whose ``states`` include ``state``.
+
+    Raises
+    ------
+    KeyError
+        If no block holds the state.
+    """
     for b in blocks:
         if state in b.states:
             return b
