@@ -39,7 +39,17 @@ import scipy.linalg
 
 @dataclass(frozen=True)
 class StateSpaceParts:
-    """``(A, B, C)`` of one part of a split or transformed model."""
+    """``(A, B, C)`` of one part of a split or transformed model.
+
+    Attributes
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix, state units per input unit per s (n x m).
+    C : numpy.ndarray
+        Output matrix, output units per state unit (p x n).
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -47,7 +57,18 @@ class StateSpaceParts:
 
 
 def balancing_scale(A: np.ndarray) -> np.ndarray:
-    """Diagonal similarity ``S`` (as a vector) that balances ``A``: use ``S^-1 A S``."""
+    """Diagonal similarity ``S`` (as a vector) that balances ``A``: use ``S^-1 A S``.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+
+    Returns
+    -------
+    numpy.ndarray
+        The diagonal of ``S`` (n,), powers of 2 (dimensionless).
+    """
     _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
     return scale
 
@@ -55,9 +76,31 @@ def balancing_scale(A: np.ndarray) -> np.ndarray:
 def flexible_schur(A: np.ndarray, n_rigid: int) -> tuple[np.ndarray, np.ndarray, int]:
     """Ordered real Schur form ``A = Z T Z^T`` with all but the ``n_rigid`` smallest first.
 
-    Returns ``(T, Z, m)``: the leading ``m = n - n_rigid`` Schur vectors span the
-    invariant subspace of the flexible eigenvalues. The ``n_rigid`` eigenvalues
-    nearest the origin must be smaller than the others by a factor 100 or more.
+    The ``n_rigid`` eigenvalues nearest the origin must be smaller than the others
+    by a factor 100 or more.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    n_rigid : int
+        Number of free eigenvalues at (or next to) the origin.
+
+    Returns
+    -------
+    T : numpy.ndarray
+        Quasi-triangular Schur factor, 1/s.
+    Z : numpy.ndarray
+        Orthogonal Schur vectors.
+    m : int
+        ``n - n_rigid``: the leading ``m`` Schur vectors span the invariant subspace
+        of the flexible eigenvalues.
+
+    Raises
+    ------
+    ValueError
+        If the Schur form does not sort ``n - n_rigid`` eigenvalues first, or the free
+        eigenvalues are not separated from the flexible ones by the factor 100.
     """
     n = A.shape[0]
     mags = np.sort(np.abs(np.linalg.eigvals(A)))
@@ -84,6 +127,24 @@ def split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray,
     Ordered real Schur form of the diagonally balanced ``A`` (flexible
     eigenvalues first), then the Sylvester equation ``T11 Y - Y T22 = -T12``
     block-diagonalises it; the transfer function is the sum of the two parts.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n).
+    n_rigid : int
+        Number of free eigenvalues at the origin.
+
+    Returns
+    -------
+    flexible : StateSpaceParts
+        The ``n - n_rigid`` flexible states.
+    rigid : StateSpaceParts
+        The ``n_rigid`` free states.
     """
     scale = balancing_scale(A)
     T, Z, m = flexible_schur(A * scale[None, :] / scale[:, None], n_rigid)
@@ -101,6 +162,22 @@ def modal_form(A: np.ndarray, B: np.ndarray | None = None,
     Each complex pair ``a ± jb`` becomes the block ``[[a, b], [-b, a]]`` (LAPACK
     returns the pairs of a real matrix consecutively, positive imaginary part
     first). ``A`` must be diagonalisable: split free eigenvalues off first.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray, optional
+        Input matrix (n x m); default an empty (n x 0) matrix.
+    C : numpy.ndarray, optional
+        Output matrix (p x n); default an empty (0 x n) matrix.
+
+    Returns
+    -------
+    parts : StateSpaceParts
+        The modal ``(A, B, C)``, same units as the input.
+    cond : float
+        2-norm condition number of the real eigenvector matrix (dimensionless).
     """
     lam, V = np.linalg.eig(A)
     cols, blocks, i = [], [], 0
@@ -125,7 +202,22 @@ def modal_form(A: np.ndarray, B: np.ndarray | None = None,
 
 @dataclass(frozen=True)
 class LyapunovCertificate:
-    """Solution of ``(A + αI)^T X + X (A + αI) = -I`` and its independent check (see module)."""
+    """Solution of ``(A + αI)^T X + X (A + αI) = -I`` and its independent check (see module).
+
+    Attributes
+    ----------
+    X : numpy.ndarray
+        The Lyapunov matrix, s.
+    decay : float
+        Decay rate ``α`` to be proved, 1/s.
+    margin : float
+        Smallest eigenvalue of ``X^-1`` over ``2 ||A + αI||_2``, in ``[-1, 1]``
+        (dimensionless; positive iff ``X ≻ 0``).
+    residual : float
+        2-norm of the equation error ``(A + αI)^T X + X (A + αI) + I`` (dimensionless).
+    min_eig : float
+        Smallest eigenvalue of ``X``, s.
+    """
 
     X: np.ndarray
     decay: float
@@ -139,12 +231,33 @@ class LyapunovCertificate:
         return self.min_eig > 0 and self.residual < 1.0
 
     def to_dict(self) -> dict:
+        """The scalar results as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            ``decay`` (1/s), ``margin`` and ``residual`` (dimensionless), ``min_eig`` (s)
+            and ``certified``.
+        """
         return {"decay": self.decay, "margin": self.margin, "residual": self.residual,
                 "min_eig": self.min_eig, "certified": self.certified}
 
 
 def lyapunov_certificate(A: np.ndarray, decay: float = 0.0) -> LyapunovCertificate:
-    """Lyapunov certificate of decay rate ``decay`` (1/s) for ``A`` (scipy Bartels-Stewart)."""
+    """Lyapunov certificate of decay rate ``decay`` for ``A`` (scipy Bartels-Stewart).
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    decay : float, optional
+        Decay rate ``α`` to prove, ``Re λ(A) < -α``, 1/s.
+
+    Returns
+    -------
+    LyapunovCertificate
+        ``X``, its margin and the residual check.
+    """
     As = A + decay * np.eye(A.shape[0])
     X = scipy.linalg.solve_continuous_lyapunov(As.T, -np.eye(A.shape[0]))
     X = 0.5 * (X + X.T)
@@ -158,10 +271,24 @@ def flexible_certificate(A: np.ndarray, n_rigid: int, decay: float = 0.0, *,
                          modal: bool = True) -> LyapunovCertificate:
     """Lyapunov certificate of the flexible part of ``A`` (``n_rigid`` free eigenvalues removed).
 
-    ``modal=True`` certifies the modal realisation (:func:`modal_form`), in which
-    X is block-diagonal and the margin is ``min 2 (-Re λ - decay)`` over
-    ``2 max |λ + decay|``; ``modal=False`` the Schur realisation of the balanced
-    matrix, a genuinely coupled X (an independent check of the same claim).
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    n_rigid : int
+        Number of free eigenvalues at the origin, split off by :func:`flexible_schur`.
+    decay : float, optional
+        Decay rate to prove, 1/s.
+    modal : bool, optional
+        True certifies the modal realisation (:func:`modal_form`), in which X is
+        block-diagonal and the margin is ``min 2 (-Re λ - decay)`` over
+        ``2 max |λ + decay|``; False the Schur realisation of the balanced matrix, a
+        genuinely coupled X (an independent check of the same claim).
+
+    Returns
+    -------
+    LyapunovCertificate
+        The certificate of the flexible part.
     """
     scale = balancing_scale(A)
     T, _, m = flexible_schur(A * scale[None, :] / scale[:, None], n_rigid)
@@ -173,11 +300,24 @@ def flexible_certificate(A: np.ndarray, n_rigid: int, decay: float = 0.0, *,
 class LmiCertificate:
     """Outcome of an LMI problem, with the solver status and an independent eigenvalue check.
 
-    ``value`` is the certified bound (γ, or the decay rate for
-    :func:`lmi_decay_certificate`); ``check`` the largest eigenvalue of the LMI
-    expression recomputed with numpy, which must not exceed ``check_tol`` (0
-    for the strict decay LMI, the solver tolerance for the bounds); ``exact``
-    the value computed without LMIs.
+    Attributes
+    ----------
+    status : str
+        Solver status (cvxpy).
+    value : float
+        The certified bound: γ (output units per input unit), or the decay rate
+        (1/s) for :func:`lmi_decay_certificate`; inf when the solver failed.
+    exact : float
+        The same quantity computed without LMIs (same units).
+    check : float
+        Largest eigenvalue of the LMI expression recomputed with numpy.
+    check_tol : float
+        Largest allowed ``check``: 0 for the strict decay LMI, the solver tolerance
+        for the bounds.
+    order : int
+        Number of states of the model.
+    seconds : float
+        Solve time, s.
     """
 
     status: str
@@ -195,6 +335,13 @@ class LmiCertificate:
                                              else self.check <= self.check_tol)
 
     def to_dict(self) -> dict:
+        """Every field and ``certified`` as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            The fields (units as in the class) and ``certified``.
+        """
         return {"status": self.status, "value": self.value, "exact": self.exact,
                 "check": self.check, "check_tol": self.check_tol, "order": self.order,
                 "seconds": self.seconds, "certified": self.certified}
@@ -222,7 +369,19 @@ def _solve(problem: cp.Problem) -> str:
 def lmi_decay_certificate(A: np.ndarray, decay: float, eps: float = 1e-6) -> LmiCertificate:
     """Find ``X ⪰ I`` with ``(A + αI)^T X + X (A + αI) ⪯ -eps I`` (cvxpy + Clarabel).
 
-    ``value`` is ``decay`` when certified; ``exact`` is ``-max Re λ(A)``.
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    decay : float
+        Decay rate ``α`` to certify, 1/s.
+    eps : float, optional
+        Strictness margin of the LMI, s^-1 times the units of X (dimensionless for X ⪰ I).
+
+    Returns
+    -------
+    LmiCertificate
+        ``value`` is ``decay`` (1/s) when certified; ``exact`` is ``-max Re λ(A)`` (1/s).
     """
     start = time.perf_counter()
     n = A.shape[0]
@@ -245,7 +404,17 @@ def lmi_decay_certificate(A: np.ndarray, decay: float, eps: float = 1e-6) -> Lmi
 
 @dataclass(frozen=True)
 class BalancedModel:
-    """Balanced truncation: reduced ``parts``, Hankel singular values, H∞ error bound."""
+    """Balanced truncation: reduced ``parts``, Hankel singular values, H∞ error bound.
+
+    Attributes
+    ----------
+    parts : StateSpaceParts
+        The reduced balanced ``(A, B, C)``.
+    hankel : numpy.ndarray
+        All Hankel singular values, descending (output units per input unit).
+    error_bound : float
+        H∞ error bound ``2 Σ`` of the discarded values (output units per input unit).
+    """
 
     parts: StateSpaceParts
     hankel: np.ndarray
@@ -262,9 +431,28 @@ def balanced_truncation(A: np.ndarray, B: np.ndarray, C: np.ndarray, *,
                         rtol: float = 1e-6, max_order: int | None = None) -> BalancedModel:
     """Square-root balanced truncation of a stable ``(A, B, C)``.
 
-    Keeps the states whose Hankel singular value exceeds ``rtol`` times the
-    largest (at most ``max_order``). ``error_bound`` is the H∞ error bound
-    ``2 Σ`` of the discarded values (output units per input unit).
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n), Hurwitz.
+    B : numpy.ndarray
+        Input matrix (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n).
+    rtol : float, optional
+        Keep the states whose Hankel singular value exceeds ``rtol`` times the largest.
+    max_order : int, optional
+        Largest number of states kept (default: no limit).
+
+    Returns
+    -------
+    BalancedModel
+        The reduced model, the Hankel singular values and the H∞ error bound.
+
+    Raises
+    ------
+    ValueError
+        If ``A`` is not stable.
     """
     if np.linalg.eigvals(A).real.max() >= 0:
         raise ValueError("balanced truncation needs a stable model")
@@ -292,8 +480,18 @@ def energy_to_peak_bound(parts: StateSpaceParts) -> LmiCertificate:
     """Generalised H2 norm γ: ``sup_t |e(t)|_2 <= γ ||d||_2`` for a stable strictly proper model.
 
     LMI: minimise t over ``P ⪰ 0`` with ``A P + P A^T + B B^T ⪯ 0`` and
-    ``C P C^T ⪯ t I``, γ = sqrt(t). ``exact`` is ``sqrt(λmax(C Wc C^T))`` with the
-    controllability gramian ``Wc``.
+    ``C P C^T ⪯ t I``, γ = sqrt(t).
+
+    Parameters
+    ----------
+    parts : StateSpaceParts
+        Stable strictly proper ``(A, B, C)``, A in 1/s.
+
+    Returns
+    -------
+    LmiCertificate
+        ``value`` γ (output units per N*s^(1/2) of input energy, for a torque input);
+        ``exact`` is ``sqrt(λmax(C Wc C^T))`` with the controllability gramian ``Wc``.
     """
     start = time.perf_counter()
     A, (B, C, unit) = parts.A, _normalised(parts)
@@ -318,8 +516,19 @@ def hinf_bound(parts: StateSpaceParts) -> LmiCertificate:
     """H∞ norm bound γ by the bounded-real lemma (strictly proper model).
 
     Minimise γ over ``X ≻ 0`` with ``[[A^T X + X A, X B, C^T], [B^T X, -γ I, 0],
-    [C, 0, -γ I]] ⪯ 0``. ``exact`` is the peak of ``σmax(G(jω))`` on a dense
-    grid around the modal frequencies (a lower bound of the true norm).
+    [C, 0, -γ I]] ⪯ 0``.
+
+    Parameters
+    ----------
+    parts : StateSpaceParts
+        Stable strictly proper ``(A, B, C)``, A in 1/s.
+
+    Returns
+    -------
+    LmiCertificate
+        ``value`` γ (output units per input unit); ``exact`` is the peak of
+        ``σmax(G(jω))`` on a dense grid around the modal frequencies (a lower bound of
+        the true norm).
     """
     start = time.perf_counter()
     A, (B, C, unit) = parts.A, _normalised(parts)

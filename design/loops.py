@@ -32,7 +32,15 @@ TWO_PI = 2 * np.pi
 
 @dataclass(frozen=True)
 class SecondOrderLag:
-    """Unity-DC second-order lag ``w^2/(s^2 + 2 z w s + w^2)``; ``freq_hz`` in Hz."""
+    """Unity-DC second-order lag ``w^2/(s^2 + 2 z w s + w^2)``.
+
+    Attributes
+    ----------
+    freq_hz : float
+        Natural frequency ``w / 2 pi``, Hz (> 0).
+    damping : float
+        Damping ratio ``z`` (dimensionless, > 0).
+    """
 
     freq_hz: float
     damping: float
@@ -43,6 +51,13 @@ class SecondOrderLag:
                              f"{self.freq_hz} Hz, {self.damping}")
 
     def ss(self) -> tuple:
+        """State-space realisation (states: output, output rate).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(A, B, C, D)`` of the block, A in 1/s, unity DC gain.
+        """
         w, z = TWO_PI * self.freq_hz, self.damping
         return (np.array([[0.0, 1.0], [-w * w, -2 * z * w]]), np.array([[0.0], [w * w]]),
                 np.array([[1.0, 0.0]]), np.zeros((1, 1)))
@@ -50,7 +65,13 @@ class SecondOrderLag:
 
 @dataclass(frozen=True)
 class FirstOrderLag:
-    """Unity-DC first-order lag ``w/(s + w)`` (gimbal torquer); ``freq_hz`` = w/2pi in Hz."""
+    """Unity-DC first-order lag ``w/(s + w)`` (gimbal torquer).
+
+    Attributes
+    ----------
+    freq_hz : float
+        Corner frequency ``w / 2 pi``, Hz (> 0).
+    """
 
     freq_hz: float
 
@@ -59,27 +80,89 @@ class FirstOrderLag:
             raise ValueError(f"first-order lag needs freq_hz > 0, got {self.freq_hz}")
 
     def ss(self) -> tuple:
+        """State-space realisation (one state, the output).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(A, B, C, D)`` of the block, A in 1/s, unity DC gain.
+        """
         w = TWO_PI * self.freq_hz
         return np.array([[-w]]), np.array([[w]]), np.array([[1.0]]), np.zeros((1, 1))
 
 
 def Gyro(freq_hz: float, damping: float) -> SecondOrderLag:  # noqa: N802 - a named block
-    """Second-order rate gyro (seed eq 122)."""
+    """Second-order rate gyro (seed eq 122).
+
+    Parameters
+    ----------
+    freq_hz : float
+        Gyro natural frequency, Hz.
+    damping : float
+        Gyro damping ratio (dimensionless).
+
+    Returns
+    -------
+    SecondOrderLag
+        Unity-DC lag from true rate (rad/s) to measured rate (rad/s).
+    """
     return SecondOrderLag(freq_hz, damping)
 
 
 def CMG(freq_hz: float, damping: float) -> SecondOrderLag:  # noqa: N802
-    """Second-order control-moment-gyro actuator (seed eq 123)."""
+    """Second-order control-moment-gyro actuator (seed eq 123).
+
+    Parameters
+    ----------
+    freq_hz : float
+        Actuator natural frequency, Hz.
+    damping : float
+        Actuator damping ratio (dimensionless).
+
+    Returns
+    -------
+    SecondOrderLag
+        Unity-DC lag from commanded torque (N*m) to applied torque (N*m).
+    """
     return SecondOrderLag(freq_hz, damping)
 
 
 def Torquer(freq_hz: float) -> FirstOrderLag:  # noqa: N802
-    """First-order gimbal torquer with time constant 1/(2 pi freq_hz) (seed eq 128)."""
+    """First-order gimbal torquer with time constant 1/(2 pi freq_hz) (seed eq 128).
+
+    Parameters
+    ----------
+    freq_hz : float
+        Torquer corner frequency, Hz.
+
+    Returns
+    -------
+    FirstOrderLag
+        Unity-DC lag from commanded torque (N*m) to applied torque (N*m).
+    """
     return FirstOrderLag(freq_hz)
 
 
 def lead_lag(zero_hz: float, pole_hz: float) -> tuple:
-    """Unity-DC lead (pole above zero) or lag block ``(s/wz + 1)/(s/wp + 1)``, corners in Hz."""
+    """Unity-DC lead (pole above zero) or lag block ``(s/wz + 1)/(s/wp + 1)``.
+
+    Parameters
+    ----------
+    zero_hz : float
+        Zero corner ``wz / 2 pi``, Hz (> 0).
+    pole_hz : float
+        Pole corner ``wp / 2 pi``, Hz (> 0).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` of the block (one state), A in 1/s.
+
+    Raises
+    ------
+    ValueError
+        If a corner frequency is not positive.
+    """
     wz, wp = TWO_PI * zero_hz, TWO_PI * pole_hz
     if not (wz > 0 and wp > 0):
         raise ValueError(f"lead/lag corner frequencies must be > 0, got {zero_hz}, {pole_hz}")
@@ -89,7 +172,27 @@ def lead_lag(zero_hz: float, pole_hz: float) -> tuple:
 
 
 def notch(freq_hz: float, zeta_zero: float, zeta_pole: float) -> tuple:
-    """Notch ``(s^2 + 2 zz w s + w^2)/(s^2 + 2 zp w s + w^2)`` at ``freq_hz`` (bending filter)."""
+    """Notch ``(s^2 + 2 zz w s + w^2)/(s^2 + 2 zp w s + w^2)`` at ``freq_hz`` (bending filter).
+
+    Parameters
+    ----------
+    freq_hz : float
+        Notch frequency ``w / 2 pi``, Hz (> 0).
+    zeta_zero : float
+        Damping ratio of the zeros ``zz`` (dimensionless, >= 0; 0 is a full notch).
+    zeta_pole : float
+        Damping ratio of the poles ``zp`` (dimensionless, > 0).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` of the block (two states), A in 1/s, unity DC and high-frequency gain.
+
+    Raises
+    ------
+    ValueError
+        If ``freq_hz`` or ``zeta_pole`` is not positive, or ``zeta_zero`` is negative.
+    """
     w = TWO_PI * freq_hz
     if not (w > 0 and zeta_pole > 0 and zeta_zero >= 0):
         raise ValueError("notch needs freq_hz > 0, zeta_pole > 0 and zeta_zero >= 0")
@@ -100,7 +203,18 @@ def notch(freq_hz: float, zeta_zero: float, zeta_pole: float) -> tuple:
 
 
 def rate_position_integral(gains: PIDGains) -> tuple:
-    """``K_R + K_P/s + K_I/s^2`` acting on a measured rate; states: angle, integral of angle."""
+    """``K_R + K_P/s + K_I/s^2`` acting on a measured rate; states: angle, integral of angle.
+
+    Parameters
+    ----------
+    gains : PIDGains
+        Rate (N*m*s/rad), position (N*m/rad) and integral (N*m/(rad*s)) gains.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` of the block from rate (rad/s) to torque command (N*m).
+    """
     A = np.array([[0.0, 0.0], [1.0, 0.0]])
     B = np.array([[1.0], [0.0]])
     C = np.array([[gains.K_P, gains.K_I]])
@@ -108,7 +222,18 @@ def rate_position_integral(gains: PIDGains) -> tuple:
 
 
 def series(*blocks: tuple) -> tuple:
-    """Series connection of SISO ``(A, B, C, D)`` blocks, first block first."""
+    """Series connection of SISO ``(A, B, C, D)`` blocks, first block first.
+
+    Parameters
+    ----------
+    *blocks : tuple of numpy.ndarray
+        ``(A, B, C, D)`` of each block; the output of one drives the next.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` of the block chain, states of the first block first.
+    """
     A, B, C, D = blocks[0]
     for A2, B2, C2, D2 in blocks[1:]:
         n1, n2 = A.shape[0], A2.shape[0]
@@ -121,7 +246,23 @@ def series(*blocks: tuple) -> tuple:
 
 @dataclass(frozen=True)
 class LoopChannel:
-    """One loop: sensed rate output, driven torque input, gains and the blocks between."""
+    """One loop: sensed rate output, driven torque input, gains and the blocks between.
+
+    Attributes
+    ----------
+    sensor_output : str
+        Name of the plant rate output the gyro reads (rad/s).
+    actuator_input : str
+        Name of the plant torque input the actuator drives (N*m).
+    gains : PIDGains
+        Rate, position and integral gains (SI).
+    sensor : SecondOrderLag, optional
+        Gyro dynamics (None: an ideal sensor).
+    actuator : SecondOrderLag or FirstOrderLag, optional
+        Actuator dynamics (None: an ideal actuator).
+    filters : tuple, optional
+        ``(A, B, C, D)`` filter blocks between the controller and the actuator.
+    """
 
     sensor_output: str
     actuator_input: str
@@ -131,7 +272,13 @@ class LoopChannel:
     filters: tuple = field(default=())
 
     def chain(self) -> tuple:
-        """The channel's chain from plant rate (rad/s) to plant torque (N*m), without the sign."""
+        """The channel's chain from plant rate (rad/s) to plant torque (N*m), without the sign.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(A, B, C, D)`` of the block chain: sensor, controller, filters, actuator.
+        """
         blocks = [b.ss() for b in (self.sensor,) if b is not None]
         blocks.append(rate_position_integral(self.gains))
         blocks.extend(self.filters)
@@ -142,16 +289,24 @@ class LoopChannel:
 
 @dataclass(frozen=True)
 class PointingLoop:
-    """A set of loop channels closed around one plant."""
+    """A set of loop channels closed around one plant.
+
+    Attributes
+    ----------
+    channels : tuple of LoopChannel
+        The channels, closed together.
+    """
 
     channels: tuple[LoopChannel, ...]
 
     @property
     def sensor_outputs(self) -> list[str]:
+        """Plant outputs the channels read, in channel order."""
         return [c.sensor_output for c in self.channels]
 
     @property
     def actuator_inputs(self) -> list[str]:
+        """Plant inputs the channels drive, in channel order."""
         return [c.actuator_input for c in self.channels]
 
 
@@ -227,7 +382,21 @@ def _wiring(plant: control.StateSpace, loop: PointingLoop) -> _Wiring:
 
 
 def closed_loop_matrices(plant: control.StateSpace, loop: PointingLoop) -> tuple:
-    """``(A, B, C, D)`` of :func:`close_loop` as plain arrays (no signal bookkeeping)."""
+    """``(A, B, C, D)`` of :func:`close_loop` as plain arrays (no signal bookkeeping).
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The open-loop plant with named rate outputs and torque inputs.
+    loop : PointingLoop
+        The channels to close.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)``: plant states then controller states; inputs and outputs as in
+        :func:`close_loop`.
+    """
     w = _wiring(plant, loop)
     nk = w.Ak.shape[0]
     B = np.vstack([w.Bp, np.zeros((nk, w.Bp.shape[1]))])
@@ -240,9 +409,19 @@ def closed_loop_matrices(plant: control.StateSpace, loop: PointingLoop) -> tuple
 def close_loop(plant: control.StateSpace, loop: PointingLoop) -> control.StateSpace:
     """Closed loop of ``plant`` with ``loop`` as a named ``control.StateSpace``.
 
-    Inputs: every plant input (an actuator input adds to the controller's torque).
-    Outputs: every plant output, then ``cmd_<actuator input>`` (N*m): the chain
-    output, whose negative is the torque the controller applies.
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The open-loop plant with named rate outputs (rad/s) and torque inputs (N*m).
+    loop : PointingLoop
+        The channels to close (negative feedback).
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs: every plant input (an actuator input adds to the controller's torque).
+        Outputs: every plant output, then ``cmd_<actuator input>`` (N*m): the chain
+        output, whose negative is the torque the controller applies.
     """
     return control.ss(*closed_loop_matrices(plant, loop), name=f"{plant.name}-closed",
                       states=list(plant.state_labels) + _controller_state_names(loop),
@@ -255,10 +434,30 @@ def loop_transfer(plant: control.StateSpace, loop: PointingLoop, at: str = "actu
                   channel: int | None = None) -> control.StateSpace:
     """Loop transfer for margins, negative-feedback convention (closed loop = feedback(L, 1)).
 
-    ``at="actuator"``: broken at the actuator input, ``L = K P``; ``at="sensor"``:
-    broken at the sensor output, ``L = P K``. ``channel=None`` breaks every channel
-    (square MIMO L); ``channel=i`` breaks channel ``i`` with the others closed
-    (loop-at-a-time, SISO L).
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The open-loop plant.
+    loop : PointingLoop
+        The channels.
+    at : {"actuator", "sensor"}, optional
+        Break point: at the actuator input, ``L = K P`` (N*m per N*m), or at the sensor
+        output, ``L = P K`` (rad/s per rad/s).
+    channel : int, optional
+        None breaks every channel (square MIMO L); ``i`` breaks channel ``i`` with the
+        others closed (loop-at-a-time, SISO L).
+
+    Returns
+    -------
+    control.StateSpace
+        The loop transfer, inputs ``<signal>_in`` and outputs ``<signal>_out``.
+
+    Raises
+    ------
+    IndexError
+        If ``channel`` is not a channel index.
+    ValueError
+        If ``at`` is neither "actuator" nor "sensor".
     """
     if at not in ("actuator", "sensor"):
         raise ValueError(f"break point must be 'actuator' or 'sensor', got '{at}'")
@@ -300,6 +499,20 @@ def free_eigenvalue_count(plant: control.StateSpace, loop: PointingLoop,
       total angular momentum of a free-floating vehicle) stays conserved when no
       loop actuator changes it (``w^T B_act = 0``; internal hinge torques do
       not). Each belongs to a free rigid mode, a Jordan pair at the origin.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The open-loop plant.
+    loop : PointingLoop
+        The channels.
+    rtol : float, optional
+        Relative tolerance for a left null vector of ``A`` and for ``w^T B_act = 0``.
+
+    Returns
+    -------
+    int
+        Number of free eigenvalues at the origin.
     """
     w = _wiring(plant, loop)
     U, s, _ = np.linalg.svd(w.Ap)
