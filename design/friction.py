@@ -69,9 +69,18 @@ _DECOUPLED_RTOL = 1e-12
 class FrictionChannel:
     """Friction on one input/rate pair of a linear model.
 
-    ``torque_input`` and ``rate_output`` name the model's input (N*m) and the
-    collocated relative rate (rad/s); ``coulomb_nm`` Fc (N*m), ``viscous_nms``
-    c (N*m*s/rad), ``breakaway_nm`` Fs (N*m, None means Fs = Fc).
+    Attributes
+    ----------
+    torque_input : str
+        Name of the model's torque input the friction acts on (N*m).
+    rate_output : str
+        Name of the collocated relative rate output (rad/s).
+    coulomb_nm : float
+        Coulomb friction level Fc, N*m.
+    viscous_nms : float, optional
+        Viscous coefficient c, N*m*s/rad.
+    breakaway_nm : float, optional
+        Breakaway (static) level Fs, N*m; None means Fs = Fc.
     """
 
     torque_input: str
@@ -132,8 +141,18 @@ def _ports(sys, channels: Sequence[FrictionChannel]) -> _Ports:
 def with_viscous(sys, channels: Sequence[FrictionChannel]):
     """The model with each channel's viscous torque ``-c v`` closed around it (exact).
 
-    Returns a ``control.StateSpace`` with the same signals (same type as given
-    for an ``(A, B, C, D)`` tuple).
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple
+        Linear model with named signals, or ``(A, B, C, D)``.
+    channels : sequence of FrictionChannel
+        The friction channels.
+
+    Returns
+    -------
+    control.StateSpace or tuple
+        A ``control.StateSpace`` with the same signals (an ``(A, B, C, D)`` tuple for
+        a tuple).
     """
     p = _ports(sys, channels)
     c = np.array([ch.viscous_nms for ch in channels])
@@ -146,14 +165,29 @@ def with_viscous(sys, channels: Sequence[FrictionChannel]):
 
 @dataclass(frozen=True, eq=False)
 class FrictionResponse:
-    """Sampled stick-slip response on a uniform grid.
+    """Sampled stick-slip response on a uniform grid. Arrays compare by identity.
 
-    ``t`` (N,) s; ``y`` (N, p) outputs; ``x`` (N, n) states; ``u`` (N, m) the
-    external inputs; ``friction_nm`` (N, k) the friction torque of each channel
-    (the Coulomb part held over the step that starts at the sample, plus the
-    viscous part ``-c v`` at the sample; the last row holds the step before);
-    ``stuck`` (N, k) True where the channel stuck over the step that ends at
-    the sample (row 0: its initial rate is zero). Arrays compare by identity.
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Sample times (N,), s.
+    y : numpy.ndarray
+        Outputs (N, p), in the model's output units.
+    x : numpy.ndarray
+        States (N, n).
+    u : numpy.ndarray
+        External inputs (N, m), in the model's input units.
+    friction_nm : numpy.ndarray
+        Friction torque of each channel (N, k), N*m: the Coulomb part held over the
+        step that starts at the sample, plus the viscous part ``-c v`` at the sample
+        (the last row holds the step before).
+    stuck : numpy.ndarray
+        (N, k) bool, True where the channel stuck over the step that ends at the
+        sample (row 0: its initial rate is zero).
+    output_names : tuple of str
+        Names of the columns of ``y``.
+    channel_names : tuple of str
+        Torque input of each friction channel (columns of ``friction_nm``).
     """
 
     t: np.ndarray
@@ -166,7 +200,18 @@ class FrictionResponse:
     channel_names: tuple[str, ...]
 
     def output(self, name: str) -> np.ndarray:
-        """One output column by name."""
+        """One output column by name.
+
+        Parameters
+        ----------
+        name : str
+            Output name, one of ``output_names``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The column (N,), in the output's units.
+        """
         return self.y[:, self.output_names.index(name)]
 
 
@@ -224,17 +269,35 @@ def simulate_friction(sys, channels: Sequence[FrictionChannel], t, u=None,
                       x0=None) -> FrictionResponse:
     """Stick-slip response of a linear model with friction on the given channels.
 
-    ``sys``: ``control.StateSpace`` (named signals) or ``(A, B, C, D)``; its
-    friction inputs must not feed through. ``t`` (N,) s, uniform. ``u`` (N, m)
-    external inputs, linear between samples (a friction input's column adds to
-    its friction torque), or (N,) for one input; default zero. ``x0`` (n,),
-    default zero. Viscous
-    terms are folded in by :func:`with_viscous`.
+    Viscous terms are folded in by :func:`with_viscous`. When ``W`` is diagonal to
+    rounding (channels that do not couple within a step) each channel's projection
+    is scalar: the sticking torque ``-v_free/W_ii`` if within Fs, else Fc with its
+    sign. Otherwise the channels are solved together by projected Gauss-Seidel.
 
-    When ``W`` is diagonal to rounding (channels that do not couple within a
-    step) each channel's projection is scalar: the sticking torque
-    ``-v_free/W_ii`` if within Fs, else Fc with its sign. Otherwise the
-    channels are solved together by projected Gauss-Seidel.
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple
+        Linear model with named signals, or ``(A, B, C, D)``.
+    channels : sequence of FrictionChannel
+        The friction channels. Friction inputs must not feed through.
+    t : array_like
+        Uniform, increasing time grid (N,), s.
+    u : array_like, optional
+        External inputs (N, m), linear between samples (a friction input's column adds
+        to its friction torque), or (N,) for one input; default zero.
+    x0 : array_like, optional
+        Initial state (n,); default zero.
+
+    Returns
+    -------
+    FrictionResponse
+        Outputs, states, inputs, friction torques (N*m) and stuck flags.
+
+    Raises
+    ------
+    ValueError
+        If ``t`` is not a uniform, increasing 1-D grid of two or more times, or ``u``
+        has the wrong shape.
     """
     channels = tuple(channels)
     p = _ports(with_viscous(sys, channels), channels)
@@ -302,7 +365,20 @@ def simulate_friction(sys, channels: Sequence[FrictionChannel], t, u=None,
 
 # ------------------------------------------------------------------ describing functions
 def coulomb_describing_function(coulomb_nm: float, amplitude) -> np.ndarray:
-    """Describing function ``4 Fc / (pi A)`` (N*m*s/rad) of ``Fc sign(v)``, rate amplitude A."""
+    """Describing function ``4 Fc / (pi A)`` of ``Fc sign(v)`` for rate amplitude A.
+
+    Parameters
+    ----------
+    coulomb_nm : float
+        Coulomb level Fc, N*m.
+    amplitude : float or array_like
+        Rate amplitude A, rad/s (> 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``N(A)``, N*m*s/rad.
+    """
     return 4.0 * coulomb_nm / (np.pi * np.asarray(amplitude, dtype=float))
 
 
@@ -310,10 +386,18 @@ def coulomb_describing_function(coulomb_nm: float, amplitude) -> np.ndarray:
 class LimitCycle:
     """A describing-function limit cycle: ``1 + N(A) G(jw) = 0``.
 
-    ``freq_hz`` (Hz); ``rate_amplitude`` A (rad/s) of the collocated rate and
-    ``angle_amplitude_rad`` = A / w (rad); ``g_real`` the real, negative value of
-    G(jw) (rad/s per N*m); ``stable``: the Loeb criterion (the amplitude
-    returns to the cycle after a small perturbation).
+    Attributes
+    ----------
+    freq_hz : float
+        Frequency of the cycle, Hz.
+    rate_amplitude : float
+        Amplitude A of the collocated rate, rad/s.
+    angle_amplitude_rad : float
+        A / w, rad.
+    g_real : float
+        The real, negative value of G(jw), rad/s per N*m.
+    stable : bool
+        The Loeb criterion: the amplitude returns to the cycle after a small perturbation.
     """
 
     freq_hz: float
@@ -327,9 +411,20 @@ class LimitCycle:
 class DescribingFunctionAnalysis:
     """Limit cycles predicted on one friction channel (empty when none).
 
-    ``min_real`` is the most negative real part of G(jw) on the grid (rad/s
-    per N*m): a passive channel (positive-real G) has ``min_real >= 0`` and no
-    limit cycle for any Coulomb level.
+    Attributes
+    ----------
+    channel : str
+        Torque input of the channel.
+    coulomb_nm : float
+        Its Coulomb level, N*m.
+    cycles : tuple of LimitCycle
+        Every predicted cycle, by frequency.
+    min_real : float
+        Most negative real part of G(jw) on the grid, rad/s per N*m: a passive
+        channel (positive-real G) has ``min_real >= 0`` and no limit cycle for any
+        Coulomb level.
+    freq_range_hz : tuple of float
+        The searched frequency range, Hz.
     """
 
     channel: str
@@ -340,11 +435,27 @@ class DescribingFunctionAnalysis:
 
     @property
     def stable_cycles(self) -> tuple[LimitCycle, ...]:
+        """The cycles that are stable by the Loeb criterion."""
         return tuple(c for c in self.cycles if c.stable)
 
 
 def friction_transfer(sys, channels: Sequence[FrictionChannel], channel: int) -> SisoResponse:
-    """G(s): torque input of ``channel`` to its rate (rad/s per N*m), every viscous term closed."""
+    """G(s): torque input of ``channel`` to its rate, every viscous term closed.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple
+        Linear model with named signals, or ``(A, B, C, D)``.
+    channels : sequence of FrictionChannel
+        The friction channels.
+    channel : int
+        Index into ``channels``.
+
+    Returns
+    -------
+    SisoResponse
+        G, rad/s per N*m.
+    """
     channels = tuple(channels)
     p = _ports(with_viscous(sys, channels), channels)
     i = channel
@@ -357,12 +468,29 @@ def predict_limit_cycles(sys, channels: Sequence[FrictionChannel], channel: int 
     """Solve ``1 + N(A) G(jw) = 0`` on one channel (the others' Coulomb parts ignored).
 
     The negative-real-axis crossings of G(jw) are bracketed on a logarithmic
-    grid over ``freq_range_hz`` (Hz, plus points packed at G's lightly damped
-    poles and zeros), refined by Brent's method on ``Im G``. Stability of each
-    cycle follows Loeb: with ``-1/N(A) = -pi A/(4 Fc)`` moving left as A grows,
-    the cycle is stable when the number of clockwise Nyquist encirclements of
-    ``-1/N`` drops as A passes it, i.e. when ``d Im G / d w > 0`` there (for G
-    with no right-half-plane poles).
+    grid (plus points packed at G's lightly damped poles and zeros), refined by
+    Brent's method on ``Im G``. Stability of each cycle follows Loeb: with
+    ``-1/N(A) = -pi A/(4 Fc)`` moving left as A grows, the cycle is stable when the
+    number of clockwise Nyquist encirclements of ``-1/N`` drops as A passes it, i.e.
+    when ``d Im G / d w > 0`` there (for G with no right-half-plane poles).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple
+        Linear model with named signals, or ``(A, B, C, D)``.
+    channels : sequence of FrictionChannel
+        The friction channels.
+    channel : int, optional
+        Index into ``channels``.
+    freq_range_hz : tuple of float, optional
+        Search range ``(low, high)``, Hz.
+    n_grid : int, optional
+        Number of logarithmic grid points.
+
+    Returns
+    -------
+    DescribingFunctionAnalysis
+        The predicted cycles and the most negative real part of G.
     """
     ch = tuple(channels)[channel]
     g = friction_transfer(sys, channels, channel)
@@ -395,14 +523,20 @@ SUSTAINED_DECAY = 0.95
 class SteadyOscillation:
     """Amplitude and frequency of the last stretch of a sampled signal.
 
-    ``periods``: whole periods found (upward zero crossings of the signal minus
-    its mean, with a hysteresis of a quarter of the half-range; 0 when it does
-    not oscillate); ``freq_hz``: their mean frequency (Hz, NaN without two
-    crossings); ``fundamental``: the first-harmonic amplitude over those whole
-    periods (signal units); ``amplitude``: half the peak-to-peak value over
-    them; ``decay``: half-range of the last period over that of the first
-    (about 1 for a settled cycle, above 1 while it still grows towards one,
-    below 1 when it dies out).
+    Attributes
+    ----------
+    periods : int
+        Whole periods found (upward zero crossings of the signal minus its mean, with
+        a hysteresis of a quarter of the half-range; 0 when it does not oscillate).
+    freq_hz : float
+        Their mean frequency, Hz (NaN without two crossings).
+    fundamental : float
+        First-harmonic amplitude over those whole periods, signal units.
+    amplitude : float
+        Half the peak-to-peak value over them, signal units.
+    decay : float
+        Half-range of the last period over that of the first (about 1 for a settled
+        cycle, above 1 while it still grows towards one, below 1 when it dies out).
     """
 
     periods: int
@@ -432,7 +566,27 @@ def _upward_crossings(t: np.ndarray, x: np.ndarray, level: float) -> np.ndarray:
 
 
 def steady_oscillation(t, signal, settle_s: float) -> SteadyOscillation:
-    """Measure the oscillation of ``signal`` (sampled on ``t``, s) after ``settle_s`` (s)."""
+    """Measure the oscillation of ``signal`` after ``settle_s``.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times (N,), s, uniform.
+    signal : array_like
+        Samples (N,), any unit.
+    settle_s : float
+        Time before which samples are ignored, s.
+
+    Returns
+    -------
+    SteadyOscillation
+        Periods, frequency (Hz) and amplitudes (signal units).
+
+    Raises
+    ------
+    ValueError
+        If fewer than 16 samples follow ``settle_s``.
+    """
     t = np.asarray(t, dtype=float)
     keep = t >= settle_s
     ts, s = t[keep], np.asarray(signal, dtype=float)[keep]

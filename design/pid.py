@@ -41,10 +41,20 @@ from arcsec.design.margins import LoopMargins, loop_margins
 
 @dataclass(frozen=True)
 class PIDRolloff:
-    """``K(s) = (kp + ki/s + kd s) w_r²/(s² + 2 z_r w_r s + w_r²)``; w_r in rad/s.
+    """``K(s) = (kp + ki/s + kd s) w_r²/(s² + 2 z_r w_r s + w_r²)``.
 
-    ``kp`` in command units per error unit, ``ki`` in the same per second and
-    ``kd`` in the same times seconds.
+    Attributes
+    ----------
+    kp : float
+        Proportional gain, command units per error unit (e.g. N*m/rad).
+    ki : float
+        Integral gain, the same per second.
+    kd : float
+        Derivative gain, the same times seconds.
+    rolloff_rad_s : float
+        Roll-off frequency ``w_r``, rad/s (> 0).
+    rolloff_damping : float, optional
+        Roll-off damping ratio ``z_r`` (dimensionless, > 0).
     """
 
     kp: float
@@ -58,13 +68,30 @@ class PIDRolloff:
             raise ValueError("the roll-off frequency and damping must be > 0")
 
     def at(self, omega: float | np.ndarray) -> np.ndarray:
-        """``K(jω)`` at ``omega`` (rad/s, > 0)."""
+        """``K(jω)`` at ``omega``.
+
+        Parameters
+        ----------
+        omega : float or numpy.ndarray
+            Frequency, rad/s (> 0).
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex response, command units per error unit.
+        """
         s = 1j * np.asarray(omega, dtype=float)
         wr, zr = self.rolloff_rad_s, self.rolloff_damping
         return (self.kp + self.ki / s + self.kd * s) * wr**2 / (s**2 + 2 * zr * wr * s + wr**2)
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(A, B, C)`` of the strictly proper realisation (states: see the module doc)."""
+        """``(A, B, C)`` of the strictly proper realisation (states: see the module doc).
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``A`` (3 x 3, 1/s), ``B`` (3 x 1), ``C`` (1 x 3).
+        """
         wr, zr = self.rolloff_rad_s, self.rolloff_damping
         A = np.array([[0.0, 1.0, 0.0], [-wr**2, -2 * zr * wr, 0.0], [1.0, 0.0, 0.0]])
         B = np.array([[0.0], [wr**2], [0.0]])
@@ -73,21 +100,57 @@ class PIDRolloff:
 
     def statespace(self, name: str = "pid", input_name: str = "error",
                    output_name: str = "command") -> control.StateSpace:
-        """The law as a strictly proper ``control.StateSpace`` (3 states, see module doc)."""
+        """The law as a strictly proper ``control.StateSpace`` (3 states, see module doc).
+
+        Parameters
+        ----------
+        name : str, optional
+            System name.
+        input_name : str, optional
+            Name of the error input (reference minus measurement).
+        output_name : str, optional
+            Name of the command output.
+
+        Returns
+        -------
+        control.StateSpace
+            The controller, command units per error unit.
+        """
         A, B, C = self.matrices()
         return control.ss(A, B, C, 0.0, name=name, inputs=[input_name],
                           outputs=[output_name],
                           states=["filtered_error", "filtered_error_rate", "error_integral"])
 
     def series(self, plant) -> control.StateSpace:
-        """The loop transfer ``K G`` as a ``control.StateSpace`` (``control.series``)."""
+        """The loop transfer ``K G`` as a ``control.StateSpace`` (``control.series``).
+
+        Parameters
+        ----------
+        plant : control.StateSpace or tuple
+            SISO plant ``G``, or ``(A, B, C, D)``.
+
+        Returns
+        -------
+        control.StateSpace
+            ``K G`` (controller states first), measurement units per error unit.
+        """
         return control.series(self.statespace(), control.ss(*abcd(plant)))
 
     def closed_loop_matrix(self, plant) -> np.ndarray:
-        """State matrix of ``feedback(K G, 1)`` (plant states first); ``plant`` as ``(A, B, C, D)``.
+        """State matrix of ``feedback(K G, 1)`` (plant states first).
 
         With ``u = K e`` and ``e = -(C x + D u)``:
         ``[[A, B Ck], [-Bk C, Ak - Bk D Ck]]``.
+
+        Parameters
+        ----------
+        plant : control.StateSpace or tuple
+            SISO plant ``G``, or ``(A, B, C, D)``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Closed-loop state matrix, 1/s.
         """
         A, B, C, D = plant
         Ak, Bk, Ck = self.matrices()
@@ -100,6 +163,14 @@ class PIDRolloff:
         return M
 
     def to_dict(self) -> dict:
+        """Gains and roll-off as JSON-ready numbers.
+
+        Returns
+        -------
+        dict
+            ``kp``, ``ki``, ``kd`` (units as the attributes), ``rolloff_hz`` (Hz) and
+            ``rolloff_damping``.
+        """
         return {"kp": self.kp, "ki": self.ki, "kd": self.kd,
                 "rolloff_hz": self.rolloff_rad_s / (2 * math.pi),
                 "rolloff_damping": self.rolloff_damping}
@@ -110,10 +181,34 @@ def loop_shaped_pid(plant_at_crossover: complex, crossover_hz: float, *,
                     rolloff_ratio: float = 5.0, rolloff_damping: float = 0.7) -> PIDRolloff:
     """PID + roll-off giving ``|L(j w_c)| = 1`` and phase ``-180° + phase_margin_deg`` there.
 
-    ``plant_at_crossover`` is ``G(j w_c)`` with ``w_c = 2π crossover_hz``.
-    ``integral_ratio = inf`` drops the integral (PD). Only the crossover
-    condition is imposed: check the margins and stability of the full loop
-    (e.g. with :func:`design.margins.loop_margins`).
+    Only the crossover condition is imposed: check the margins and stability of the
+    full loop (e.g. with :func:`design.margins.loop_margins`).
+
+    Parameters
+    ----------
+    plant_at_crossover : complex
+        ``G(j w_c)`` with ``w_c = 2π crossover_hz``, measurement units per command unit.
+    crossover_hz : float
+        Crossover frequency, Hz (> 0).
+    phase_margin_deg : float, optional
+        Phase margin at crossover, degrees.
+    integral_ratio : float, optional
+        ``w_c`` over the integral corner ``ki/kp`` (> 0; inf drops the integral: PD).
+    rolloff_ratio : float, optional
+        Roll-off frequency over ``w_c`` (> 1).
+    rolloff_damping : float, optional
+        Roll-off damping ratio (dimensionless).
+
+    Returns
+    -------
+    PIDRolloff
+        The law; gains take the sign of the plant gain.
+
+    Raises
+    ------
+    ValueError
+        If a ratio or the crossover is out of range, the plant response is zero, or the
+        phase margin would need ``kd`` of the opposite sign to ``kp`` (phase lag).
     """
     g = complex(plant_at_crossover)
     if not (crossover_hz > 0 and integral_ratio > 0 and rolloff_ratio > 1 and g != 0):
@@ -139,7 +234,29 @@ def loop_shaped_pid(plant_at_crossover: complex, crossover_hz: float, *,
 
 @dataclass(frozen=True)
 class PIDChoice:
-    """The design :func:`best_loop_shaped_pid` picked, its shape and its verified loop."""
+    """The design :func:`best_loop_shaped_pid` picked, its shape and its verified loop.
+
+    Attributes
+    ----------
+    pid : PIDRolloff
+        The chosen law.
+    crossover_hz : float
+        Its design crossover, Hz.
+    phase_margin_deg : float
+        Its target phase margin, degrees.
+    integral_ratio : float
+        ``w_c`` over the integral corner (dimensionless).
+    rolloff_ratio : float
+        Roll-off over crossover (dimensionless).
+    sensitivity : float
+        ``|S(j w_d)|`` at the disturbance frequency (dimensionless).
+    margins : LoopMargins
+        Margins of the loop, verified with :func:`design.margins.loop_margins`.
+    n_candidates : int
+        Grid points that gave a PID.
+    n_stable : int
+        Of those, the ones with a stable closed loop.
+    """
 
     pid: PIDRolloff
     crossover_hz: float
@@ -152,6 +269,15 @@ class PIDChoice:
     n_stable: int               # of those, with a stable closed loop
 
     def to_dict(self) -> dict:
+        """The PID's :meth:`PIDRolloff.to_dict` plus the shape and search counts.
+
+        Returns
+        -------
+        dict
+            Gains, ``crossover_hz`` (Hz), ``phase_margin_deg_target`` (degrees),
+            ``integral_ratio``, ``rolloff_ratio``, ``sensitivity_at_disturbance``,
+            ``n_candidates`` and ``n_stable``.
+        """
         return {**self.pid.to_dict(), "crossover_hz": self.crossover_hz,
                 "phase_margin_deg_target": self.phase_margin_deg,
                 "integral_ratio": self.integral_ratio, "rolloff_ratio": self.rolloff_ratio,
@@ -165,17 +291,48 @@ def best_loop_shaped_pid(plant, disturbance_hz: float, *, crossovers_hz, phase_m
                          also_stable_on=()) -> PIDChoice:
     """Smallest ``|S(j 2π disturbance_hz)|`` over the grid, subject to stability and margins.
 
-    ``plant`` is the SISO plant ``G`` (control.StateSpace or ``(A, B, C, D)``).
-    Every combination of crossover (Hz), phase margin (deg), integral ratio and
-    roll-off ratio is passed to :func:`loop_shaped_pid`; combinations it
-    refuses are skipped. A candidate qualifies when ``feedback(K G, 1)`` is
-    stable (closed-loop eigenvalues, ``n_rigid`` at the origin discounted) and
-    its balanced disk margin is at least ``min_disk_margin``, and when the loop
-    closed on every plant of ``also_stable_on`` (e.g. parameter corners) is
-    stable too. Candidates are
-    screened with the disk margin on the plant's default frequency grid and
-    the winner is verified with :func:`design.margins.loop_margins`. Raises
-    ValueError when none qualifies.
+    Every combination of crossover, phase margin, integral ratio and roll-off
+    ratio is passed to :func:`loop_shaped_pid`; combinations it refuses are
+    skipped. A candidate qualifies when ``feedback(K G, 1)`` is stable
+    (closed-loop eigenvalues, ``n_rigid`` at the origin discounted), its balanced
+    disk margin is at least ``min_disk_margin``, and the loop closed on every plant
+    of ``also_stable_on`` is stable too. Candidates are screened with the disk
+    margin on the plant's default frequency grid and the winner is verified with
+    :func:`design.margins.loop_margins`.
+
+    Parameters
+    ----------
+    plant : control.StateSpace or tuple
+        SISO plant ``G``, or ``(A, B, C, D)``.
+    disturbance_hz : float
+        Disturbance frequency ``w_d / 2π``, Hz.
+    crossovers_hz : sequence of float
+        Crossover frequencies to try, Hz.
+    phase_margins_deg : sequence of float
+        Phase margins to try, degrees.
+    integral_ratios : sequence of float
+        Integral ratios to try (see :func:`loop_shaped_pid`).
+    rolloff_ratios : sequence of float, optional
+        Roll-off ratios to try.
+    rolloff_damping : float, optional
+        Roll-off damping ratio (dimensionless).
+    min_disk_margin : float, optional
+        Smallest balanced disk margin ``alpha`` accepted (dimensionless).
+    n_rigid : int, optional
+        Closed-loop eigenvalues at the origin not counted against stability.
+    also_stable_on : sequence, optional
+        Further plants (e.g. parameter corners, ``(A, B, C, D)`` or StateSpace) on
+        which the loop must be stable.
+
+    Returns
+    -------
+    PIDChoice
+        The best qualifying design.
+
+    Raises
+    ------
+    ValueError
+        If no design on the grid qualifies.
     """
     resp = SisoResponse(plant)
     grid = resp.default_grid(n_log=400)
