@@ -88,11 +88,22 @@ STRUCTURAL_ZERO = 1e-7
 class LoopNoiseInputs:
     """Closed-loop state matrix and where white noise enters it.
 
-    States are ordered as in :func:`design.loops.closed_loop_matrices` (plant
-    then controller). ``rate_noise`` (n, m): a rate (rad/s) added at each
-    channel's gyro input; ``torque_noise`` (n, m): a torque (N*m) added at each
-    channel's actuator output (the plant torque input). Columns follow the loop
-    channels. ``C`` (p, n) gives the plant outputs named ``output_names``.
+    States are ordered as in :func:`design.loops.closed_loop_matrices` (plant then
+    controller). Columns of the noise matrices follow the loop channels.
+
+    Attributes
+    ----------
+    A : numpy.ndarray
+        Closed-loop state matrix (n, n), 1/s.
+    rate_noise : numpy.ndarray
+        (n, m): input matrix of a rate (rad/s) added at each channel's gyro input.
+    torque_noise : numpy.ndarray
+        (n, m): input matrix of a torque (N*m) added at each channel's actuator output
+        (the plant torque input).
+    C : numpy.ndarray
+        (p, n): the plant outputs named ``output_names``.
+    output_names : tuple of str
+        Names of the rows of ``C``.
     """
 
     A: np.ndarray
@@ -102,16 +113,39 @@ class LoopNoiseInputs:
     output_names: tuple[str, ...]
 
     def outputs(self, names) -> np.ndarray:
-        """Rows of ``C`` for the named plant outputs."""
+        """Rows of ``C`` for the named plant outputs.
+
+        Parameters
+        ----------
+        names : sequence of str
+            Output names, each one of ``output_names``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (len(names), n) output matrix, output units per state unit.
+        """
         return self.C[[self.output_names.index(n) for n in names]]
 
 
 def loop_noise_inputs(plant, loop: PointingLoop) -> LoopNoiseInputs:
-    """Noise input matrices of ``loop`` closed around ``plant`` (a named ``control.StateSpace``).
+    """Noise input matrices of ``loop`` closed around ``plant``.
 
     With ``u = -chain(y + n) + d`` the closed loop is
     ``xp' = ... - Bu Dk n + Bu d``, ``xk' = ... + Bk n`` (``Bu`` the plant's
     actuator columns, ``(Ak, Bk, Ck, Dk)`` the channel chains).
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Named open-loop plant.
+    loop : PointingLoop
+        The channels closed around it.
+
+    Returns
+    -------
+    LoopNoiseInputs
+        Closed-loop ``A``, rate- and torque-noise input matrices and the plant outputs.
     """
     w = _wiring(plant, loop)
     nk = w.Ak.shape[0]
@@ -129,6 +163,25 @@ def differentiated_input(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple:
     With ``xi' = A xi + B n`` the state is ``x = xi' = A xi + B n``, so
     ``y = C A xi + C B n``; the direct term must vanish (``C B = 0``), else a
     white ``n`` gives infinite output variance.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s.
+    B : numpy.ndarray
+        Matrix through which ``dn/dt`` enters.
+    C : numpy.ndarray
+        Output matrix.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C A)``: the model driven by ``n`` itself.
+
+    Raises
+    ------
+    ValueError
+        If ``C B != 0``.
     """
     feedthrough = C @ B
     if np.any(np.abs(feedthrough) > STRUCTURAL_ZERO * np.linalg.norm(C) * np.linalg.norm(B)):
@@ -141,9 +194,20 @@ def differentiated_input(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple:
 
 @dataclass(frozen=True, eq=False)
 class OriginSplit:
-    """``A = T diag(F, R) T^-1``: ``F`` (nf, nf) holds the eigenvalues at the origin.
+    """``A = T diag(F, R) T^-1`` with ``F`` holding the eigenvalues at the origin.
 
-    ``Tinv`` is ``T^-1``; ``R`` holds the other eigenvalues.
+    Attributes
+    ----------
+    T : numpy.ndarray
+        Similarity (n, n).
+    Tinv : numpy.ndarray
+        ``T^-1``.
+    nf : int
+        Number of eigenvalues at the origin.
+    F : numpy.ndarray
+        (nf, nf) origin block, 1/s.
+    R : numpy.ndarray
+        (n - nf, n - nf) block of the other eigenvalues, 1/s.
     """
 
     T: np.ndarray
@@ -159,6 +223,16 @@ def split_origin(A: np.ndarray) -> OriginSplit:
     Diagonal balancing, a real Schur form ordered with the eigenvalues of
     modulus below :func:`design.lti.rigid_tolerance` first, and a Sylvester
     solve that removes the coupling block.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+
+    Returns
+    -------
+    OriginSplit
+        ``T``, ``T^-1`` and the two diagonal blocks.
     """
     n = A.shape[0]
     Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
@@ -177,12 +251,17 @@ def split_origin(A: np.ndarray) -> OriginSplit:
 class OutputCovariance:
     """Output covariance of a system driven by unit white noise.
 
-    ``stationary`` (p, p): the steady-state covariance of the stable modes'
-    part of the output; it is the whole output covariance when ``growth`` is
-    :data:`STATIONARY`. Otherwise the free modes are excited and observed:
-    ``growth`` is :data:`RANDOM_WALK` with covariance growth rate ``diffusion``
-    (p, p, output^2/s), or :data:`UNBOUNDED` (diffusion NaN) and the output
-    has no finite steady state.
+    Attributes
+    ----------
+    stationary : numpy.ndarray
+        (p, p) steady-state covariance of the stable modes' part of the output,
+        output^2; the whole output covariance when ``growth`` is :data:`STATIONARY`.
+    diffusion : numpy.ndarray
+        (p, p) covariance growth rate, output^2/s, when ``growth`` is
+        :data:`RANDOM_WALK` (the free modes are excited and observed); NaN for
+        :data:`UNBOUNDED`.
+    growth : str
+        :data:`STATIONARY`, :data:`RANDOM_WALK` or :data:`UNBOUNDED` (no finite steady state).
     """
 
     stationary: np.ndarray
@@ -191,6 +270,7 @@ class OutputCovariance:
 
     @property
     def finite(self) -> bool:
+        """True when the output has a finite steady-state covariance."""
         return self.growth == STATIONARY
 
 
@@ -222,7 +302,26 @@ def output_covariance(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> OutputCova
     """Steady-state covariance of ``y = C x``, ``x' = A x + B w`` (unit white ``w``).
 
     Modes at the origin are split off (:func:`split_origin`); the rest must be
-    stable (raises ``ValueError`` otherwise). Solves ``R X + X R' + B_r B_r' = 0``.
+    stable. Solves ``R X + X R' + B_r B_r' = 0``.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix for unit-intensity white noise (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n), output units per state unit.
+
+    Returns
+    -------
+    OutputCovariance
+        Stationary covariance (output^2), its growth class and diffusion rate.
+
+    Raises
+    ------
+    ValueError
+        If a mode off the origin is unstable.
     """
     s = split_origin(A)
     Bw, Cw = s.Tinv @ B, C @ s.T
@@ -238,10 +337,19 @@ def output_covariance(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> OutputCova
 
 @dataclass(frozen=True, eq=False)
 class NoiseDiscretisation:
-    """Exact sampled white-noise response over a step ``h`` (s).
+    """Exact sampled white-noise response over a step ``h``.
 
-    ``x[k+1] = phi x[k] + v[k]`` with ``v[k]`` zero-mean Gaussian, covariance
-    ``q = int_0^h exp(A s) B B' exp(A' s) ds``, independent between steps.
+    ``x[k+1] = phi x[k] + v[k]`` with ``v[k]`` zero-mean Gaussian, independent
+    between steps.
+
+    Attributes
+    ----------
+    h : float
+        Step, s.
+    phi : numpy.ndarray
+        ``exp(A h)`` (n, n).
+    q : numpy.ndarray
+        Covariance of ``v``, ``int_0^h exp(A s) B B' exp(A' s) ds`` (n, n), state units^2.
     """
 
     h: float
@@ -250,7 +358,22 @@ class NoiseDiscretisation:
 
 
 def discretise_noise(A: np.ndarray, B: np.ndarray, h: float) -> NoiseDiscretisation:
-    """Van Loan: ``expm(h [[-A, B B'], [0, A']])`` gives ``phi`` and ``q`` for step ``h``."""
+    """Van Loan: ``expm(h [[-A, B B'], [0, A']])`` gives ``phi`` and ``q`` for step ``h``.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix of unit-intensity white noise (n x m).
+    h : float
+        Step, s.
+
+    Returns
+    -------
+    NoiseDiscretisation
+        ``phi`` and the noise covariance ``q`` over one step.
+    """
     n = A.shape[0]
     M = np.zeros((2 * n, 2 * n))
     M[:n, :n], M[:n, n:], M[n:, n:] = -A, B @ B.T, A.T
@@ -261,11 +384,32 @@ def discretise_noise(A: np.ndarray, B: np.ndarray, h: float) -> NoiseDiscretisat
 
 
 def covariance_after(A: np.ndarray, B: np.ndarray, C: np.ndarray, t_s: float) -> np.ndarray:
-    """Exact output covariance (p, p) at time ``t_s`` (s) from ``x(0) = 0`` under unit white noise.
+    """Exact output covariance at time ``t_s`` from ``x(0) = 0`` under unit white noise.
 
     Van Loan over a short step ``h = t_s / 2^k`` (``||A|| h <= 1/2``), then ``k``
     doublings ``Q(2h) = phi(h) Q(h) phi(h)' + Q(h)``, ``phi(2h) = phi(h)^2``.
     Valid with modes at the origin (the APE of a random walk grows with ``t_s``).
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix for unit-intensity white noise (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n), output units per state unit.
+    t_s : float
+        Time since the start, s (> 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        (p, p) covariance, output^2.
+
+    Raises
+    ------
+    ValueError
+        If ``t_s`` is not positive.
     """
     if not t_s > 0:
         raise ValueError(f"t_s must be > 0, got {t_s}")
@@ -301,10 +445,27 @@ def _pade_window_mean(order: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rpe_filter(window_s: float, order: int = 2) -> tuple:
-    """``(A, B, C, D)`` of the Pade RPE filter ``1 - N(sT)/Q(sT)`` of ``order``; T in s.
+    """``(A, B, C, D)`` of the Pade RPE filter ``1 - N(sT)/Q(sT)`` of ``order``.
 
     Order 2 is the handbook's ``((sT)^2 + 6sT)/((sT)^2 + 6sT + 12)``. Companion
     form in the scaled variable ``x = sT`` (``A = A_x/T``, ``B = B_x/T``).
+
+    Parameters
+    ----------
+    window_s : float
+        RPE window T, s (> 0).
+    order : int, optional
+        Pade order (number of filter states).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C, D)`` of the filter, A in 1/s, unit high-frequency gain.
+
+    Raises
+    ------
+    ValueError
+        If ``window_s`` is not positive.
     """
     if not window_s > 0:
         raise ValueError(f"window_s must be > 0, got {window_s}")
@@ -319,10 +480,22 @@ def rpe_filter(window_s: float, order: int = 2) -> tuple:
 
 
 def rpe_filter_response(window_s: float, freq_hz, order: int | None = None) -> np.ndarray:
-    """Frequency response of the trailing-window RPE filter at ``freq_hz`` (Hz).
+    """Frequency response of the trailing-window RPE filter.
 
-    ``order=None``: the exact ``1 - (1 - exp(-sT))/(sT)`` (0 at f = 0); else the
-    Pade form of :func:`rpe_filter` of that order.
+    Parameters
+    ----------
+    window_s : float
+        RPE window T, s.
+    freq_hz : float or array_like
+        Frequencies, Hz.
+    order : int, optional
+        None: the exact ``1 - (1 - exp(-sT))/(sT)`` (0 at f = 0); else the Pade form of
+        :func:`rpe_filter` of that order.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex response (dimensionless).
     """
     x = 2j * np.pi * np.asarray(freq_hz, dtype=float) * window_s
     if order is not None:
@@ -336,7 +509,26 @@ def rpe_filter_response(window_s: float, freq_hz, order: int | None = None) -> n
 
 def with_rpe_filter(A: np.ndarray, B: np.ndarray, C: np.ndarray, window_s: float,
                     order: int = 2) -> tuple:
-    """``(A, B, C)`` with each output through the Pade RPE filter (``order`` states per output)."""
+    """``(A, B, C)`` with each output through the Pade RPE filter (``order`` states per output).
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix for unit-intensity white noise (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n), output units per state unit.
+    window_s : float
+        RPE window, s.
+    order : int, optional
+        Pade order.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Augmented ``(A, B, C)`` whose outputs are the filtered outputs (output units).
+    """
     Af, Bf, Cf, Df = rpe_filter(window_s, order)
     p, n = C.shape
     I = np.eye(p)
@@ -348,7 +540,26 @@ def with_rpe_filter(A: np.ndarray, B: np.ndarray, C: np.ndarray, window_s: float
 
 def rpe_covariance(A: np.ndarray, B: np.ndarray, C: np.ndarray, window_s: float,
                    order: int = 2) -> OutputCovariance:
-    """Steady-state covariance of the trailing-window RPE of ``y = C x`` (Pade filter)."""
+    """Steady-state covariance of the trailing-window RPE of ``y = C x`` (Pade filter).
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix for unit-intensity white noise (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n), output units per state unit.
+    window_s : float
+        RPE window, s.
+    order : int, optional
+        Pade order.
+
+    Returns
+    -------
+    OutputCovariance
+        Stationary covariance (output^2), its growth class and diffusion rate.
+    """
     return output_covariance(*with_rpe_filter(A, B, C, window_s, order))
 
 
@@ -358,9 +569,14 @@ def rpe_covariance(A: np.ndarray, B: np.ndarray, C: np.ndarray, window_s: float,
 class VarianceSpectrum:
     """Variance density of a summed output, per Hz over ``f > 0`` (both signs folded in).
 
-    ``freq_hz`` (N,), ``density`` (N,) in output^2/Hz; ``variance`` is its
-    integral by Simpson's rule on the (non-uniform) grid. ``window_s`` is the
-    RPE window applied (None: raw output).
+    Attributes
+    ----------
+    freq_hz : numpy.ndarray
+        Frequencies (N,), Hz.
+    density : numpy.ndarray
+        Variance density (N,), output^2/Hz.
+    window_s : float or None
+        RPE window applied, s (None: raw output).
     """
 
     freq_hz: np.ndarray
@@ -372,10 +588,22 @@ class VarianceSpectrum:
 
     @property
     def variance(self) -> float:
+        """Integral of the density by Simpson's rule on the grid, output^2."""
         return float(self._cumulative()[-1])
 
     def band(self, fraction: float = 0.8) -> tuple[float, float]:
-        """Band (Hz) holding the central ``fraction`` of the variance (equal tails)."""
+        """Band holding the central ``fraction`` of the variance (equal tails).
+
+        Parameters
+        ----------
+        fraction : float, optional
+            Fraction of the variance inside the band (0..1).
+
+        Returns
+        -------
+        tuple of float
+            ``(low, high)``, Hz.
+        """
         cum = np.maximum.accumulate(self._cumulative())
         tail = 0.5 * (1 - fraction) * cum[-1]
         return (float(np.interp(tail, cum, self.freq_hz)),
@@ -389,11 +617,25 @@ class VarianceSpectrum:
 
 def frequency_grid(A: np.ndarray, lo_hz: float = 1e-6, hi_hz: float = 1e3,
                    per_decade: int = 400) -> np.ndarray:
-    """Log grid (Hz) refined around every lightly damped eigenvalue of ``A``.
+    """Log grid refined around every lightly damped eigenvalue of ``A``.
 
-    Each resonance ``|Im lam|/2 pi`` gets 141 extra points spaced as
-    ``sinh`` of a uniform grid: a tenth of a half-power width apart at the peak,
-    out to 550 widths either side.
+    Each resonance ``|Im lam|/2 pi`` gets 141 extra points spaced as ``sinh`` of a
+    uniform grid: a tenth of a half-power width apart at the peak, out to 550
+    widths either side.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s.
+    lo_hz, hi_hz : float, optional
+        Ends of the logarithmic grid, Hz.
+    per_decade : int, optional
+        Logarithmic points per decade.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted unique frequencies, Hz.
     """
     decades = np.log10(hi_hz / lo_hz)
     grid = [np.geomspace(lo_hz, hi_hz, int(per_decade * decades) + 1)]
@@ -411,11 +653,29 @@ def variance_spectrum(A: np.ndarray, B: np.ndarray, C: np.ndarray, freq_hz,
                       ) -> VarianceSpectrum:
     """Variance density of ``sum_k y_k`` powers, ``2 sum_kj |F(jw) H_kj(jw)|^2`` per Hz.
 
-    ``H = C (jw - A)^-1 B`` (unit white inputs); with ``window_s`` each output
-    goes through the trailing-window RPE filter ``F``, exact (``order=None``)
-    or Pade of ``order``. The
-    response is evaluated in the split coordinates of :func:`split_origin`:
-    a small solve for the origin block and a modal sum for the rest.
+    ``H = C (jw - A)^-1 B`` (unit white inputs). The response is evaluated in the
+    split coordinates of :func:`split_origin`: a small solve for the origin block
+    and a modal sum for the rest.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix for unit-intensity white noise (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n), output units per state unit.
+    freq_hz : array_like
+        Frequencies, Hz (> 0).
+    window_s : float, optional
+        With a window (s), each output goes through the trailing-window RPE filter ``F``.
+    order : int, optional
+        None: the exact filter; else the Pade form of that order.
+
+    Returns
+    -------
+    VarianceSpectrum
+        Density in output^2/Hz.
     """
     f = np.asarray(freq_hz, dtype=float)
     jw = 2j * np.pi * f
@@ -441,10 +701,26 @@ def allowable_level(sigma_per_unit: float, requirement: float, k_sigma: float = 
                     deterministic: float = 0.0, other_variance: float = 0.0) -> float:
     """Largest noise level ``a`` with ``deterministic + k sqrt(a^2 s1^2 + other) <= requirement``.
 
-    ``sigma_per_unit`` (s1) is the 1-sigma error at unit level (the error is
-    linear in the level, its variance in the PSD); ``other_variance`` is that
-    of independent random contributions. Closed form; NaN when the other terms
-    alone exceed the requirement, inf when the source has no effect.
+    Closed form. The error is linear in the level, its variance in the PSD.
+
+    Parameters
+    ----------
+    sigma_per_unit : float
+        ``s1``, the 1-sigma error at unit level (error units per level unit).
+    requirement : float
+        Allowed error, error units (e.g. rad).
+    k_sigma : float, optional
+        Multiple of sigma that must fit (dimensionless).
+    deterministic : float, optional
+        Deterministic error added linearly, error units.
+    other_variance : float, optional
+        Variance of independent random contributions, error units^2.
+
+    Returns
+    -------
+    float
+        The level, in the noise source's units; NaN when the other terms alone
+        exceed the requirement, inf when the source has no effect.
     """
     room = ((requirement - deterministic) / k_sigma) ** 2 - other_variance
     if requirement - deterministic < 0 or room < 0:
@@ -458,12 +734,27 @@ def allowable_level(sigma_per_unit: float, requirement: float, k_sigma: float = 
 
 @dataclass(frozen=True)
 class MonteCarloRPE:
-    """Monte Carlo RPE variance per output (output^2) with its standard error.
+    """Monte Carlo RPE variance per output with its standard error.
 
-    Each of ``records`` independent records (length ``record_s`` s, step
-    ``dt_s`` s) gives one time-average of ``rpe^2`` over its samples after the
-    first window; ``variance`` is their mean and ``standard_error`` the
-    standard deviation of the record means over ``sqrt(records)``.
+    Each of ``records`` independent records gives one time-average of ``rpe^2``
+    over its samples after the first window.
+
+    Attributes
+    ----------
+    variance : tuple of float
+        Mean over the records, per output, output^2.
+    standard_error : tuple of float
+        Standard deviation of the record means over ``sqrt(records)``, output^2.
+    window_s : float
+        RPE window, s.
+    records : int
+        Number of records.
+    record_s : float
+        Record length, s.
+    dt_s : float
+        Step, s.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
     """
 
     variance: tuple[float, ...]
@@ -487,12 +778,40 @@ def monte_carlo_rpe(A: np.ndarray, B: np.ndarray, C: np.ndarray, window_s: float
     """RPE variance of ``y = C x`` from seeded simulations with exact white-noise sampling.
 
     The state is augmented with ``z = int y dt``, so the window mean
-    ``(z(t) - z(t - T))/T`` is exact; the augmented model is discretised
-    exactly (:func:`discretise_noise`). Each record starts with the stable
-    modes drawn from their stationary distribution and the free modes and
-    ``z`` at zero, which makes the RPE stationary from the first full window
-    (it sees only the stable part and the noise increments). The records run
-    side by side; ``numpy.random.default_rng(seed)`` draws all noise.
+    ``(z(t) - z(t - T))/T`` is exact; the augmented model is discretised exactly
+    (:func:`discretise_noise`). Each record starts with the stable modes drawn from
+    their stationary distribution and the free modes and ``z`` at zero, which makes
+    the RPE stationary from the first full window (it sees only the stable part and
+    the noise increments). The records run side by side.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, 1/s (n x n).
+    B : numpy.ndarray
+        Input matrix for unit-intensity white noise (n x m).
+    C : numpy.ndarray
+        Output matrix (p x n), output units per state unit.
+    window_s : float
+        RPE window T, s; a whole number of steps, shorter than ``record_s``.
+    dt_s : float
+        Step, s.
+    record_s : float
+        Length of each record, s.
+    records : int
+        Number of independent records.
+    seed : int
+        Seed of ``numpy.random.default_rng``, which draws all noise.
+
+    Returns
+    -------
+    MonteCarloRPE
+        Variance per output (output^2) and its standard error.
+
+    Raises
+    ------
+    ValueError
+        If ``window_s`` is not a whole number of steps shorter than ``record_s``.
     """
     w = int(round(window_s / dt_s))
     steps = int(round(record_s / dt_s))
