@@ -91,6 +91,19 @@ class DelayedHold:
 
     ``x[k+1] = phi x[k] + gamma_prev u[k-1] + gamma_now u[k]``: ``u[k-1]`` acts on
     ``[t_k, t_k + delay_s)`` and ``u[k]`` on ``[t_k + delay_s, t_k + period_s)``.
+
+    Attributes
+    ----------
+    period_s : float
+        Sample period T, s.
+    delay_s : float
+        Computation delay tau, s (0 <= tau <= T).
+    phi : numpy.ndarray
+        ``exp(A T)`` (n, n).
+    gamma_prev : numpy.ndarray
+        Input matrix of ``u[k-1]`` (n, m), state units per input unit.
+    gamma_now : numpy.ndarray
+        Input matrix of ``u[k]`` (n, m), state units per input unit.
     """
 
     period_s: float
@@ -107,7 +120,29 @@ def _hold(A: np.ndarray, B: np.ndarray, h: float, delay: float) -> DelayedHold:
 
 
 def delayed_hold(A, B, period_s: float, delay_s: float) -> DelayedHold:
-    """:class:`DelayedHold` of ``(A, B)`` for period ``T`` > 0 and delay ``0 <= tau <= T`` (s)."""
+    """:class:`DelayedHold` of ``(A, B)`` for a period and a delay.
+
+    Parameters
+    ----------
+    A : array_like
+        State matrix, 1/s (n x n).
+    B : array_like
+        Input matrix (n x m).
+    period_s : float
+        Sample period T, s (> 0).
+    delay_s : float
+        Delay tau, s (0 <= tau <= T).
+
+    Returns
+    -------
+    DelayedHold
+        The exact one-period step.
+
+    Raises
+    ------
+    ValueError
+        If the period is not positive or the delay is outside ``[0, T]``.
+    """
     if not (period_s > 0 and math.isfinite(period_s) and 0 <= delay_s <= period_s):
         raise ValueError(f"need period_s > 0 and 0 <= delay_s <= period_s, got {period_s}, "
                          f"{delay_s}")
@@ -115,11 +150,29 @@ def delayed_hold(A, B, period_s: float, delay_s: float) -> DelayedHold:
 
 
 def tustin(block: tuple, period_s: float, prewarp_hz: float | None = None) -> tuple:
-    """Tustin equivalent ``(Ad, Bd, Cd, Dd)`` of a continuous block at period ``T`` (s).
+    """Tustin equivalent ``(Ad, Bd, Cd, Dd)`` of a continuous block at period ``T``.
 
     ``H_d(z) = H(c (z - 1)/(z + 1))`` with ``c = 2/T``, or with ``prewarp_hz``
-    ``c = w_p / tan(w_p T/2)``, which makes ``H_d`` equal ``H`` at ``w_p``
-    (needs ``prewarp_hz`` below the Nyquist frequency ``1/(2T)``).
+    ``c = w_p / tan(w_p T/2)``, which makes ``H_d`` equal ``H`` at ``w_p``.
+
+    Parameters
+    ----------
+    block : tuple of numpy.ndarray
+        Continuous ``(A, B, C, D)``, A in 1/s.
+    period_s : float
+        Sample period T, s.
+    prewarp_hz : float, optional
+        Prewarp frequency ``w_p / 2 pi``, Hz, below the Nyquist frequency ``1/(2T)``.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Discrete ``(Ad, Bd, Cd, Dd)`` (per-sample, same input and output units).
+
+    Raises
+    ------
+    ValueError
+        If ``prewarp_hz`` is not in ``(0, 1/(2T))``.
     """
     if prewarp_hz is None:
         step = period_s
@@ -140,11 +193,25 @@ def _unity() -> tuple:
 def plant_side(plant: control.StateSpace, loop: PointingLoop) -> control.StateSpace:
     """The continuous part of a sampled loop: plant, gyros, accumulated gyro angles, actuators.
 
-    Inputs: every plant input, then ``cmd_<actuator input>`` (N*m, the actuator
-    command). Outputs: every plant output, then ``gyro_angle_<sensor>`` (rad,
-    the accumulated gyro output). States:
-    the plant's, then per channel the gyro states, the accumulated angle and
-    the actuator states.
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Named, strictly proper open-loop plant.
+    loop : PointingLoop
+        The loop whose gyros and actuators are included (its law is sampled separately).
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs: every plant input, then ``cmd_<actuator input>`` (N*m, the actuator
+        command). Outputs: every plant output, then ``gyro_angle_<sensor>`` (rad, the
+        accumulated gyro output). States: the plant's, then per channel the gyro
+        states, the accumulated angle and the actuator states.
+
+    Raises
+    ------
+    ValueError
+        If the plant feeds through from an actuator to a sensor.
     """
     Ap, Bp, Cp, Dp = abcd(plant)
     in_names, out_names = list(plant.input_labels), list(plant.output_labels)
@@ -214,10 +281,18 @@ def _digital_law(loop: PointingLoop, period_s: float, prewarp_hz: float | None):
 class SampledStability:
     """Stability of a sampled loop from its discrete closed-loop eigenvalues.
 
-    ``spectral_radius`` is the largest ``|z|`` once the ``n_unit`` free
-    eigenvalues at ``z = 1`` are discounted (``unit_distance`` is the largest
-    ``|z - 1|`` among those); ``equivalent_abscissa`` = ``log(spectral_radius)/T``
-    (1/s) compares with a continuous spectral abscissa.
+    Attributes
+    ----------
+    stable : bool
+        ``spectral_radius < 1``.
+    spectral_radius : float
+        Largest ``|z|`` once the ``n_unit`` free eigenvalues at ``z = 1`` are discounted.
+    equivalent_abscissa : float
+        ``log(spectral_radius)/T``, 1/s; compares with a continuous spectral abscissa.
+    n_unit : int
+        Number of free eigenvalues at ``z = 1``.
+    unit_distance : float
+        Largest ``|z - 1|`` among those (dimensionless).
     """
 
     stable: bool
@@ -233,17 +308,52 @@ class SampledLoop:
 
     State ``X[k]`` = plant side ``x(t_k)`` (:func:`plant_side` order), the previous
     gyro-angle readings ``mem`` (rad), the law's states, and, when ``delay_s > 0``,
-    the previous commands (N*m). ``X[k+1] = A X[k] + B w[k]`` with inputs ``w`` =
-    an error added to each gyro-angle reading (rad), then one added to each torque
-    command before it is applied (N*m). ``theta_map`` gives the true gyro angles
-    at ``t_k`` from ``X``; the law's command is ``c = command_map @ X +
-    command_gyro @ w_gyro`` and the applied torque ``u = -(c + w_torque)``.
-    ``intersample_state[j]`` and ``intersample_input[j]`` give the observed outputs at
-    ``t_k + j T/n_sub``: ``y = H_j X[k] + J_j w[k]`` (commands part only; add the
-    open-loop disturbance response). ``open_map`` and ``command_input`` are the loop
-    before the command is fed back, ``X[k+1] = open_map X[k] + command_input u[k]``
-    (plus the gyro-error terms), from which :meth:`loop_transfer` breaks one channel.
-    ``n_unit`` eigenvalues sit at ``z = 1``.
+    the previous commands (N*m). ``X[k+1] = A X[k] + B w[k]`` with inputs ``w`` = an
+    error added to each gyro-angle reading (rad), then one added to each torque
+    command before it is applied (N*m). The law's command is
+    ``c = command_map @ X + command_gyro @ w_gyro`` and the applied torque
+    ``u = -(c + w_torque)``.
+
+    Attributes
+    ----------
+    period_s : float
+        Sample period T, s.
+    delay_s : float
+        Computation delay, s.
+    prewarp_hz : float or None
+        Tustin prewarp frequency of the law, Hz (None: plain Tustin).
+    plant_side : control.StateSpace
+        The continuous part (:func:`plant_side`).
+    observed : tuple of str
+        Names of the observed plant outputs.
+    A : numpy.ndarray
+        Discrete closed-loop matrix.
+    B : numpy.ndarray
+        Its input matrix for the gyro (rad) and torque (N*m) errors.
+    state_labels : tuple of str
+        Names of the entries of ``X``.
+    input_labels : tuple of str
+        Names of the entries of ``w``.
+    theta_map : numpy.ndarray
+        The true gyro angles (rad) at ``t_k`` from ``X``, one row per channel.
+    command_map : numpy.ndarray
+        Law command (N*m) from ``X``.
+    command_gyro : numpy.ndarray
+        Law command (N*m) from the gyro-reading errors (rad).
+    open_map : numpy.ndarray
+        The loop before the command is fed back:
+        ``X[k+1] = open_map X[k] + command_input u[k]`` (plus the gyro-error terms),
+        from which :meth:`loop_transfer` breaks one channel.
+    command_input : numpy.ndarray
+        Input matrix of the applied command in that open form.
+    intersample_state : numpy.ndarray
+        ``H_j``: the observed outputs at ``t_k + j T/n_sub`` are
+        ``y = H_j X[k] + J_j w[k]`` (commands part only; add the open-loop disturbance
+        response).
+    intersample_input : numpy.ndarray
+        ``J_j`` of the same.
+    n_unit : int
+        Number of eigenvalues at ``z = 1``.
     """
 
     period_s: float
@@ -266,10 +376,12 @@ class SampledLoop:
 
     @property
     def n_channels(self) -> int:
+        """Number of loop channels."""
         return self.theta_map.shape[0]
 
     @property
     def rate_hz(self) -> float:
+        """Sample rate 1/T, Hz."""
         return 1.0 / self.period_s
 
     @property
@@ -279,17 +391,38 @@ class SampledLoop:
 
     @property
     def output_step_s(self) -> float:
+        """Spacing of the output points within a period, s."""
         return self.period_s / self.samples_per_output
 
     def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of the discrete closed-loop matrix.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex ``z`` (dimensionless).
+        """
         return np.linalg.eigvals(self.A)
 
     def unit_tolerance(self) -> float:
-        """Largest ``|z - 1|`` accepted for a free eigenvalue (as for rigid modes, balanced A)."""
+        """Largest ``|z - 1|`` accepted for a free eigenvalue (as for rigid modes, balanced A).
+
+        Returns
+        -------
+        float
+            The tolerance (dimensionless).
+        """
         Ab, _ = scipy.linalg.matrix_balance(self.A, permute=False, separate=True)
         return rigid_tolerance(Ab - np.eye(self.A.shape[0]))
 
     def stability(self) -> SampledStability:
+        """Stability from the discrete eigenvalues, ``n_unit`` at ``z = 1`` discounted.
+
+        Returns
+        -------
+        SampledStability
+            Spectral radius, equivalent abscissa (1/s) and the free-eigenvalue check.
+        """
         z = self.eigenvalues()
         shifted = z - 1.0
         rest = flexible_eigenvalues(shifted, self.n_unit, tol=self.unit_tolerance()) + 1.0
@@ -303,8 +436,23 @@ class SampledLoop:
     def loop_transfer(self, channel: int) -> tuple:
         """Discrete SISO loop transfer ``(A, B, C, D)`` broken at the command of ``channel``.
 
-        The input replaces that channel's applied command (N*m), the output is its law
-        command ``c``; the other channels stay closed; ``feedback(L, 1)`` is the closed loop.
+        The other channels stay closed; ``feedback(L, 1)`` is the closed loop.
+
+        Parameters
+        ----------
+        channel : int
+            Channel index.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Discrete ``(A, B, C, D)``: input the channel's applied command (N*m), output
+            its law command ``c`` (N*m).
+
+        Raises
+        ------
+        IndexError
+            If ``channel`` is not a channel index.
         """
         m = self.n_channels
         if not 0 <= channel < m:
@@ -319,10 +467,21 @@ class SampledLoop:
         """:func:`design.margins.loop_margins` of the loop broken at ``channel``'s command.
 
         Evaluated on the w-plane image of the discrete loop transfer; crossing
-        frequencies are mapped back to rad/s on the unit circle (Nyquist: ``pi/T``),
-        the delay margin is the phase margin over the crossover frequency (s) and
-        ``closed_loop_abscissa`` is the discrete loop's equivalent abscissa (1/s).
-        ``n_grid`` is passed on (log-spaced grid points besides the clustered ones).
+        frequencies are mapped back to rad/s on the unit circle (Nyquist: ``pi/T``).
+
+        Parameters
+        ----------
+        channel : int
+            Channel index.
+        n_grid : int, optional
+            Log-spaced grid points besides the clustered ones, passed on.
+
+        Returns
+        -------
+        LoopMargins
+            Margins with frequencies in rad/s, the delay margin the phase margin over the
+            crossover frequency (s) and ``closed_loop_abscissa`` the discrete loop's
+            equivalent abscissa (1/s).
         """
         T = self.period_s
         raw = loop_margins(_w_plane(*self.loop_transfer(channel), T), n_rigid=self.n_unit,
@@ -363,10 +522,24 @@ def _w_plane(A, B, C, D, period_s: float) -> tuple:
 class LoopSampler:
     """Builds the sampled loops of one plant and pointing loop at any rate and delay.
 
-    ``observed`` names the plant outputs to report (rad for the line of sight);
-    ``prewarp_hz`` prewarps the Tustin law (None: plain Tustin); ``output_step_s``
-    bounds the spacing (s) of the output points within a sample period. The
-    plant side and the free-eigenvalue count are formed once.
+    The plant side and the free-eigenvalue count are formed once.
+
+    Attributes
+    ----------
+    plant : control.StateSpace
+        Named, strictly proper open-loop plant.
+    loop : PointingLoop
+        The loop; its law is discretised by Tustin.
+    observed : tuple of str, optional
+        Plant outputs to report (rad for the line of sight).
+    prewarp_hz : float, optional
+        Prewarp frequency of the Tustin law, Hz (None: plain Tustin).
+    output_step_s : float, optional
+        Upper bound on the spacing of the output points within a sample period, s.
+    plant_side : control.StateSpace
+        :func:`plant_side` of the plant and loop (formed at construction).
+    n_unit : int
+        Number of free eigenvalues at ``z = 1`` (formed at construction).
     """
 
     plant: control.StateSpace
@@ -393,7 +566,25 @@ class LoopSampler:
                      side.name)))
 
     def at(self, rate_hz: float, delay_s: float = 0.0) -> SampledLoop:
-        """The sampled loop at ``rate_hz`` (Hz) with delay ``delay_s`` (s, <= 1/rate)."""
+        """The sampled loop at ``rate_hz`` with delay ``delay_s``.
+
+        Parameters
+        ----------
+        rate_hz : float
+            Sample rate, Hz (finite, > 0).
+        delay_s : float, optional
+            Computation delay, s (0 <= delay <= 1/rate).
+
+        Returns
+        -------
+        SampledLoop
+            The discrete closed loop.
+
+        Raises
+        ------
+        ValueError
+            If the rate is not finite and positive, or the delay is outside ``[0, T]``.
+        """
         if not (rate_hz > 0 and math.isfinite(rate_hz)):
             raise ValueError(f"rate_hz must be finite and > 0, got {rate_hz}")
         T = 1.0 / rate_hz
@@ -462,9 +653,14 @@ class LoopSampler:
 class SampledDisturbance:
     """Open-loop (commands zero) response of a sampled loop's plant side to a disturbance.
 
-    ``t`` (N,) s is the output grid ``j T/n_sub``; ``gyro_angle`` (K, m) rad the
-    accumulated gyro angles at the samples ``t_k``; ``outputs`` (N, p) the observed
-    outputs. ``N = K n_sub``.
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Output grid ``j T/n_sub`` (N,), s, ``N = K n_sub``.
+    gyro_angle : numpy.ndarray
+        Accumulated gyro angles at the samples ``t_k`` (K, m), rad.
+    outputs : numpy.ndarray
+        Observed outputs (N, p), in the outputs' units (rad for the line of sight).
     """
 
     t: np.ndarray
@@ -473,7 +669,26 @@ class SampledDisturbance:
 
     @classmethod
     def from_response(cls, sampled: SampledLoop, response: TimeResponse) -> SampledDisturbance:
-        """From a response of ``sampled.plant_side`` on its output grid (whole periods)."""
+        """From a response of ``sampled.plant_side`` on its output grid (whole periods).
+
+        Parameters
+        ----------
+        sampled : SampledLoop
+            The sampled loop (from :meth:`LoopSampler.at`).
+        response : TimeResponse
+            Response of ``sampled.plant_side`` on ``t = 0, h, 2h, ...`` s with
+            ``h = sampled.output_step_s``, over whole periods.
+
+        Returns
+        -------
+        SampledDisturbance
+            Gyro angles at the samples and the observed outputs.
+
+        Raises
+        ------
+        ValueError
+            If the response is not on that grid.
+        """
         n_sub, h = sampled.samples_per_output, sampled.output_step_s
         t = np.asarray(response.t)
         if t.size % n_sub or not np.allclose(t, np.arange(t.size) * h, rtol=0, atol=1e-9 * h):
@@ -488,9 +703,23 @@ class SampledDisturbance:
 
 def crew_disturbance(sampled: SampledLoop, profile: ForceProfile, t_end_s: float,
                      inputs: Sequence[str]) -> SampledDisturbance:
-    """Exact open-loop response to a crew-motion profile over whole periods up to ``t_end_s`` (s).
+    """Exact open-loop response to a crew-motion profile over whole periods up to ``t_end_s``.
 
-    ``inputs`` names the three force inputs (x, y, z) of the plant.
+    Parameters
+    ----------
+    sampled : SampledLoop
+        The sampled loop (from :meth:`LoopSampler.at`).
+    profile : ForceProfile
+        Crew force profile (N).
+    t_end_s : float
+        End of the response, s (rounded to whole periods).
+    inputs : sequence of str
+        Names of the three force inputs (x, y, z) of the plant.
+
+    Returns
+    -------
+    SampledDisturbance
+        Gyro angles (rad) and observed outputs.
     """
     T, h = sampled.period_s, sampled.output_step_s
     k = int(math.floor(t_end_s / T + 1e-9)) + 1
@@ -501,8 +730,19 @@ def crew_disturbance(sampled: SampledLoop, profile: ForceProfile, t_end_s: float
 
 @dataclass(frozen=True, eq=False)
 class SampledResponse:
-    """Response of a sampled loop: observed outputs ``y`` (N, p) on ``t`` (N,) s, and the
-    applied torque commands ``command`` (K, m) N*m (``command[k]`` acts from ``t_k + tau``)."""
+    """Response of a sampled loop.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Output times (N,), s.
+    y : numpy.ndarray
+        Observed outputs (N, p) (rad for the line of sight).
+    command : numpy.ndarray
+        Applied torque commands (K, m), N*m; ``command[k]`` acts from ``t_k + tau``.
+    output_names : tuple of str
+        Names of the columns of ``y``.
+    """
 
     t: np.ndarray
     y: np.ndarray
@@ -519,9 +759,28 @@ def simulate_sampled(sampled: SampledLoop, disturbance: SampledDisturbance,
                      gyro_step_rad: float = 0.0, torque_step_nm: float = 0.0) -> SampledResponse:
     """Sampled loop under a disturbance, optionally with quantised gyro angles and commands.
 
-    The plant is stepped exactly between samples; ``gyro_step_rad`` (rad) quantises
-    the accumulated gyro angle, ``torque_step_nm`` (N*m) the command (mid-tread,
-    0 = no quantiser). Starts at rest.
+    The plant is stepped exactly between samples; quantisers are mid-tread. Starts at rest.
+
+    Parameters
+    ----------
+    sampled : SampledLoop
+        The sampled loop (from :meth:`LoopSampler.at`).
+    disturbance : SampledDisturbance
+        Open-loop response to the disturbance.
+    gyro_step_rad : float, optional
+        Quantisation step of the accumulated gyro angle, rad (0: no quantiser).
+    torque_step_nm : float, optional
+        Quantisation step of the command, N*m (0: no quantiser).
+
+    Returns
+    -------
+    SampledResponse
+        Observed outputs and applied commands (N*m).
+
+    Raises
+    ------
+    ValueError
+        If a quantisation step is negative.
     """
     if gyro_step_rad < 0 or torque_step_nm < 0:
         raise ValueError("quantisation steps must be >= 0")
@@ -556,14 +815,30 @@ def simulate_sampled(sampled: SampledLoop, disturbance: SampledDisturbance,
 
 @dataclass(frozen=True)
 class QuantisationNoise:
-    """Observed-output noise of the additive white quantisation model (1-sigma, rad).
+    """Observed-output noise of the additive white quantisation model (1-sigma).
 
-    ``rms_rad[i]`` is output i's standard deviation averaged over the sample period,
-    ``norm_rms_rad`` the RMS of the vector norm (root of the summed variances).
-    ``rpe_rad`` / ``norm_rpe_rad``: the same for the error minus its mean over a
-    window of ``window_s`` (s), averaged over the window (window mean from the
-    sample-instant process). ``band_hz`` holds the frequencies (Hz) between which
-    the central :data:`BAND_FRACTION` of the norm's variance lies.
+    Attributes
+    ----------
+    output_names : tuple of str
+        Names of the observed outputs.
+    gyro_step_rad : float
+        Gyro-angle quantisation step, rad.
+    torque_step_nm : float
+        Command quantisation step, N*m.
+    window_s : float
+        RPE window, s.
+    rms_rad : tuple of float
+        Each output's standard deviation averaged over the sample period, rad.
+    norm_rms_rad : float
+        RMS of the vector norm (root of the summed variances), rad.
+    rpe_rad : tuple of float
+        The same for the error minus its mean over the window, averaged over the window
+        (window mean from the sample-instant process), rad.
+    norm_rpe_rad : float
+        The RPE of the vector norm, rad.
+    band_hz : tuple of float
+        Frequencies between which the central :data:`BAND_FRACTION` of the norm's
+        variance lies, Hz.
     """
 
     output_names: tuple[str, ...]
@@ -599,7 +874,22 @@ def _weighted_power_sum(A: np.ndarray, N: int) -> np.ndarray:
 
 def central_band_hz(freqs_hz: np.ndarray, power: np.ndarray,
                     fraction: float = BAND_FRACTION) -> tuple[float, float]:
-    """Frequencies (Hz) bounding the central ``fraction`` of ``int power df`` (trapezoid rule)."""
+    """Frequencies bounding the central ``fraction`` of ``int power df`` (trapezoid rule).
+
+    Parameters
+    ----------
+    freqs_hz : numpy.ndarray
+        Increasing frequencies, Hz.
+    power : numpy.ndarray
+        Power density on them, any unit per Hz.
+    fraction : float, optional
+        Central fraction of the integral (equal tails).
+
+    Returns
+    -------
+    tuple of float
+        ``(low, high)``, Hz; NaN when the integral is zero.
+    """
     f, p = np.asarray(freqs_hz, float), np.asarray(power, float)
     cum = np.concatenate([[0.0], np.cumsum(np.diff(f) * (p[1:] + p[:-1]) / 2)])
     if not cum[-1] > 0:
@@ -614,9 +904,32 @@ def quantisation_noise(sampled: SampledLoop, gyro_step_rad: float, torque_step_n
     """Output noise of white quantisation errors (variance ``q^2/12`` per sample and channel).
 
     The ``n_unit`` modes at ``z = 1`` are split off; the noise must not reach the
-    outputs through them (raised otherwise: the variance would grow without bound).
-    The stationary covariance of the rest comes from ``solve_discrete_lyapunov``;
-    the band from the output spectrum on ``n_freq`` log-spaced frequencies.
+    outputs through them. The stationary covariance of the rest comes from
+    ``solve_discrete_lyapunov``; the band from the output spectrum.
+
+    Parameters
+    ----------
+    sampled : SampledLoop
+        The sampled loop (from :meth:`LoopSampler.at`).
+    gyro_step_rad : float
+        Gyro-angle quantisation step, rad (>= 0).
+    torque_step_nm : float
+        Command quantisation step, N*m (>= 0).
+    window_s : float, optional
+        RPE window, s (> 0).
+    n_freq : int, optional
+        Number of log-spaced frequencies for the band.
+
+    Returns
+    -------
+    QuantisationNoise
+        RMS and RPE (rad) per output and of the norm, and the central band (Hz).
+
+    Raises
+    ------
+    ValueError
+        If a step is negative or the window not positive, or the noise reaches a free
+        mode that the outputs see (the variance would grow without bound).
     """
     if gyro_step_rad < 0 or torque_step_nm < 0 or not window_s > 0:
         raise ValueError("quantisation steps must be >= 0 and window_s > 0")
@@ -662,10 +975,30 @@ def quantisation_noise(sampled: SampledLoop, gyro_step_rad: float, torque_step_n
 
 def lowest_stable_rate_hz(make_loop: Callable[[float], SampledLoop], lo_hz: float,
                           hi_hz: float, rtol: float = 1e-3) -> float:
-    """Stability boundary (Hz) between an unstable rate ``lo_hz`` and a stable rate ``hi_hz``.
+    """Stability boundary between an unstable rate ``lo_hz`` and a stable rate ``hi_hz``.
 
-    Bisection on the logarithm of the rate to relative width ``rtol``; returns the
-    stable end of the final bracket. ``make_loop(rate_hz)`` builds the sampled loop.
+    Bisection on the logarithm of the rate to relative width ``rtol``.
+
+    Parameters
+    ----------
+    make_loop : callable
+        ``make_loop(rate_hz)`` builds the sampled loop.
+    lo_hz : float
+        A rate at which the loop is unstable, Hz.
+    hi_hz : float
+        A rate at which it is stable, Hz.
+    rtol : float, optional
+        Relative width of the final bracket.
+
+    Returns
+    -------
+    float
+        The stable end of the final bracket, Hz.
+
+    Raises
+    ------
+    ValueError
+        If the loop is not unstable at ``lo_hz`` and stable at ``hi_hz``.
     """
     if make_loop(lo_hz).stability().stable or not make_loop(hi_hz).stability().stable:
         raise ValueError(f"need an unstable loop at {lo_hz} Hz and a stable one at {hi_hz} Hz")

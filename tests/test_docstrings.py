@@ -178,11 +178,11 @@ def check_function(node, where: str, method: bool) -> list[str]:
 
 
 def _fields(node: ast.ClassDef) -> list[str]:
-    """Annotated class-level names (dataclass / NamedTuple fields), ClassVar excluded."""
+    """Public annotated class-level names (dataclass / NamedTuple fields), ClassVar excluded."""
     names = []
     for stmt in node.body:
         if isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name):
-            if "ClassVar" in ast.unparse(stmt.annotation):
+            if "ClassVar" in ast.unparse(stmt.annotation) or stmt.target.id.startswith("_"):
                 continue
             names.append(stmt.target.id)
     return names
