@@ -25,17 +25,28 @@ def flexible_modal_plant(inertia_kgm2: float, freqs_hz, zetas, modal_gains, *,
 
     Parameters
     ----------
-    inertia_kgm2 : rigid-body inertia J about the pointing axis (kg·m²), > 0.
-    freqs_hz : natural frequencies of the N flexible modes (Hz), > 0.
-    zetas : damping ratios of the modes (dimensionless, >= 0); a scalar applies to all.
-    modal_gains : participation factors phi_k (dimensionless); a scalar applies to all.
-    name : system name.
+    inertia_kgm2 : float
+        Rigid-body inertia J about the pointing axis, kg*m^2 (> 0).
+    freqs_hz : array_like
+        Natural frequencies of the N flexible modes, Hz (> 0).
+    zetas : float or array_like
+        Damping ratios of the modes (dimensionless, >= 0); a scalar applies to all.
+    modal_gains : float or array_like
+        Participation factors phi_k (dimensionless); a scalar applies to all.
+    name : str, optional
+        System name.
 
     Returns
     -------
-    control.StateSpace with 2 + 2N states ``theta`` (rad), ``omega`` (rad/s),
-    ``q{k}`` (rad), ``q{k}_dot`` (rad/s); input ``torque`` (N·m); outputs
-    ``angle`` (rad) and ``rate`` (rad/s).
+    control.StateSpace
+        2 + 2N states ``theta`` (rad), ``omega`` (rad/s), ``q{k}`` (rad),
+        ``q{k}_dot`` (rad/s); input ``torque`` (N*m); outputs ``angle`` (rad) and
+        ``rate`` (rad/s).
+
+    Raises
+    ------
+    ValueError
+        If the inertia or a mode frequency is not positive, or a damping ratio is negative.
     """
     if not inertia_kgm2 > 0:
         raise ValueError(f"inertia_kgm2 must be positive, got {inertia_kgm2}")
@@ -67,12 +78,30 @@ def flexible_modal_plant(inertia_kgm2: float, freqs_hz, zetas, modal_gains, *,
 
 def benchmark_plant(n_modes: int, *, inertia_kgm2: float = 100.0, first_mode_hz: float = 5.0,
                     zeta: float = 0.005, seed: int = 0) -> control.StateSpace:
-    """The test/benchmark family: J = 100 kg·m² plus ``n_modes`` modes with zeta = 0.005.
+    """The test/benchmark family: J = 100 kg*m^2 plus ``n_modes`` modes with zeta = 0.005.
 
     Mode k (k = 0..N-1) sits at ``first_mode_hz * (1 + k**1.3)`` Hz with a
-    participation factor drawn uniformly from [0.15, 0.3] by a seeded
-    generator, so the model is deterministic. 29 modes give 60 states and 99
-    modes 200 states (the models of the reference benchmark, anchors §1.4).
+    participation factor drawn uniformly from [0.15, 0.3] by a seeded generator,
+    so the model is deterministic. 29 modes give 60 states and 99 modes 200 states
+    (the models of the reference benchmark, anchors §1.4).
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of flexible modes N.
+    inertia_kgm2 : float, optional
+        Rigid-body inertia, kg*m^2.
+    first_mode_hz : float, optional
+        Frequency of the first mode, Hz.
+    zeta : float, optional
+        Damping ratio of every mode (dimensionless).
+    seed : int, optional
+        Seed of the participation-factor generator.
+
+    Returns
+    -------
+    control.StateSpace
+        The model of :func:`flexible_modal_plant`, named ``flex<2 + 2N>``.
     """
     rng = np.random.default_rng(seed)
     freqs = first_mode_hz * (1 + np.arange(n_modes) ** 1.3)

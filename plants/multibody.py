@@ -29,7 +29,18 @@ _AXES = "xyz"
 
 
 def skew(v) -> np.ndarray:
-    """Cross-product matrix: ``skew(a) @ b == np.cross(a, b)``."""
+    """Cross-product matrix: ``skew(a) @ b == np.cross(a, b)``.
+
+    Parameters
+    ----------
+    v : array_like
+        3-vector ``a`` (any unit).
+
+    Returns
+    -------
+    numpy.ndarray
+        3 x 3 skew-symmetric matrix, same unit.
+    """
     x, y, z = np.asarray(v, dtype=float)
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
@@ -39,6 +50,18 @@ def rotation(axis: str, angle_rad: float) -> np.ndarray:
 
     The columns are the rotated body axes written in the reference frame, so the
     matrix maps body-frame components to reference-frame components.
+
+    Parameters
+    ----------
+    axis : {"x", "y", "z"}
+        Reference axis.
+    angle_rad : float
+        Rotation angle, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        3 x 3 body-to-reference DCM.
     """
     c, s = np.cos(angle_rad), np.sin(angle_rad)
     i = _AXES.index(axis)
@@ -50,8 +73,21 @@ def rotation(axis: str, angle_rad: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Body:
-    """A rigid body: mass (kg), inertia about its CM in its own frame (kg*m^2),
-    CM position in the reference frame (m) and orientation (body -> reference DCM)."""
+    """A rigid body of the assembly.
+
+    Attributes
+    ----------
+    name : str
+        Body name.
+    mass : float
+        Mass, kg.
+    inertia : numpy.ndarray
+        3 x 3 inertia tensor about its CM in its own frame, kg*m^2.
+    position : numpy.ndarray
+        CM position in the reference frame, m.
+    orientation : numpy.ndarray
+        Body-to-reference DCM.
+    """
 
     name: str
     mass: float
@@ -73,7 +109,19 @@ class _Constraint:
 
 
 class Assembly:
-    """Builder for a linear multibody model; call :meth:`assemble` at the end."""
+    """Builder for a linear multibody model; call :meth:`assemble` at the end.
+
+    Parameters
+    ----------
+    name : str
+        Model name.
+
+    Attributes
+    ----------
+    bodies : list of Body
+        The bodies added so far, in order (six full coordinates each: translation
+        m, rotation rad, reference frame).
+    """
 
     def __init__(self, name: str):
         self.name = name
@@ -88,7 +136,31 @@ class Assembly:
     # ----------------------------------------------------------------- bodies
     def add_body(self, name: str, mass: float, inertia, position=(0, 0, 0),
                  orientation=None) -> Body:
-        """Add a rigid body; ``inertia`` is 3 principal moments or a 3x3 tensor (body frame)."""
+        """Add a rigid body.
+
+        Parameters
+        ----------
+        name : str
+            Body name (not ``"ground"``, not already used).
+        mass : float
+            Mass, kg.
+        inertia : array_like
+            3 principal moments or a 3x3 tensor about the CM, body frame, kg*m^2.
+        position : array_like, optional
+            CM position in the reference frame, m.
+        orientation : array_like, optional
+            Body-to-reference DCM (default identity).
+
+        Returns
+        -------
+        Body
+            The new body.
+
+        Raises
+        ------
+        ValueError
+            If the name is reserved or already used.
+        """
         if name == GROUND or any(b.name == name for b in self.bodies):
             raise ValueError(f"body name '{name}' is reserved or already used")
         J = np.asarray(inertia, dtype=float)
@@ -99,6 +171,23 @@ class Assembly:
         return body
 
     def body(self, name: str) -> Body:
+        """The body called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            Body name.
+
+        Returns
+        -------
+        Body
+            The body.
+
+        Raises
+        ------
+        KeyError
+            If there is no such body.
+        """
         for b in self.bodies:
             if b.name == name:
                 return b
@@ -106,13 +195,27 @@ class Assembly:
 
     @property
     def n_full(self) -> int:
+        """Number of full coordinates, six per body."""
         return 6 * len(self.bodies)
 
     def _index(self, name: str) -> int:
         return [b.name for b in self.bodies].index(self.body(name).name)
 
     def point_map(self, name: str, point) -> np.ndarray:
-        """Row block (3 x n_full) giving the displacement of ``point`` (ref frame, m) on a body."""
+        """Row block (3 x n_full) giving the displacement of ``point`` on a body.
+
+        Parameters
+        ----------
+        name : str
+            Body name (``"ground"`` gives zeros).
+        point : array_like
+            Point in the reference frame, m.
+
+        Returns
+        -------
+        numpy.ndarray
+            3 x n_full map from full coordinates to the point's displacement, m (ref frame).
+        """
         G = np.zeros((3, self.n_full))
         if name == GROUND:
             return G
@@ -123,7 +226,18 @@ class Assembly:
         return G
 
     def rotation_map(self, name: str) -> np.ndarray:
-        """Row block (3 x n_full) giving the rotation vector of a body (ref frame, rad)."""
+        """Row block (3 x n_full) giving the rotation vector of a body.
+
+        Parameters
+        ----------
+        name : str
+            Body name (``"ground"`` gives zeros).
+
+        Returns
+        -------
+        numpy.ndarray
+            3 x n_full map from full coordinates to the rotation vector, rad (ref frame).
+        """
         G = np.zeros((3, self.n_full))
         if name != GROUND:
             i = 6 * self._index(name)
@@ -133,11 +247,27 @@ class Assembly:
     # ------------------------------------------------------------ connections
     def add_isolator_set(self, name: str, a: str, b: str, center, offsets, K, D,
                          frame=None) -> None:
-        """Spring-dampers at ``center + offset`` for each offset (ref frame, m).
+        """Spring-dampers at ``center + offset`` for each offset.
 
-        ``K`` and ``D`` are per-isolator stiffness (N/m) and damping (N*s/m) along
-        the axes of ``frame`` (DCM, default the reference frame). The rotational
-        stiffness of the pattern follows from the offsets (seed eq 55).
+        The rotational stiffness of the pattern follows from the offsets (seed eq 55).
+
+        Parameters
+        ----------
+        name : str
+            Connection name (a key of the model's ``K_terms``/``D_terms``).
+        a, b : str
+            The two bodies connected (either may be ``"ground"``).
+        center : array_like
+            Centre of the pattern, reference frame, m.
+        offsets : array_like
+            Offsets of the isolators from ``center`` (k x 3 or 3), reference frame, m.
+        K : array_like
+            Per-isolator stiffness along the three axes of ``frame``, N/m.
+        D : array_like
+            Per-isolator damping along the same axes, N*s/m.
+        frame : array_like, optional
+            DCM whose columns are the axes used, in the reference frame (default: the
+            reference frame).
         """
         Cf = np.eye(3) if frame is None else np.asarray(frame, dtype=float)
         Kl, Dl = (Cf @ np.diag(np.asarray(v, dtype=float)) @ Cf.T for v in (K, D))
@@ -153,7 +283,19 @@ class Assembly:
     def add_rotational_spring(self, name: str, a: str, b: str, k, d, frame=None) -> None:
         """Rotational spring-damper on the rotation of ``b`` relative to ``a``.
 
-        ``k`` (N*m/rad) and ``d`` (N*m*s/rad) are diagonal along the axes of ``frame``.
+        Parameters
+        ----------
+        name : str
+            Connection name (a key of the model's ``K_terms``/``D_terms``).
+        a, b : str
+            The two bodies connected (either may be ``"ground"``).
+        k : array_like
+            Stiffness along the three axes of ``frame`` (diagonal), N*m/rad.
+        d : array_like
+            Damping along the same axes, N*m*s/rad.
+        frame : array_like, optional
+            DCM whose columns are the axes used, in the reference frame (default: the
+            reference frame).
         """
         Cf = np.eye(3) if frame is None else np.asarray(frame, dtype=float)
         G = self.rotation_map(b) - self.rotation_map(a)
@@ -162,17 +304,54 @@ class Assembly:
         self._add_terms(name, G.T @ kl @ G, G.T @ dl @ G)
 
     def add_hinge(self, name: str, a: str, b: str, point) -> None:
-        """Frictionless gimbal at ``point``: translation rigid, rotation free."""
+        """Frictionless gimbal at ``point``: translation rigid, rotation free.
+
+        Parameters
+        ----------
+        name : str
+            Connection name (a key of the model's ``K_terms``/``D_terms``).
+        a, b : str
+            The two bodies connected (either may be ``"ground"``).
+        point : array_like
+            Hinge point, reference frame, m.
+        """
         self._point_constraint(name, a, b, point)
 
     def add_compliant_interface(self, name: str, a: str, b: str, point, k, d,
                                 frame=None) -> None:
-        """Translation rigid at ``point``, rotation through a spring-damper (``k``, ``d``)."""
+        """Translation rigid at ``point``, rotation through a spring-damper (``k``, ``d``).
+
+        Parameters
+        ----------
+        name : str
+            Connection name (a key of the model's ``K_terms``/``D_terms``).
+        a, b : str
+            The two bodies connected (either may be ``"ground"``).
+        point : array_like
+            Interface point, reference frame, m.
+        k : array_like
+            Rotational stiffness along the axes of ``frame``, N*m/rad.
+        d : array_like
+            Rotational damping along the same axes, N*m*s/rad.
+        frame : array_like, optional
+            DCM whose columns are the axes used, in the reference frame (default: the
+            reference frame).
+        """
         self._point_constraint(name, a, b, point)
         self.add_rotational_spring(name, a, b, k, d, frame)
 
     def add_rigid_joint(self, name: str, a: str, b: str, point) -> None:
-        """Weld ``b`` to ``a`` at ``point`` (all six relative motions removed)."""
+        """Weld ``b`` to ``a`` at ``point`` (all six relative motions removed).
+
+        Parameters
+        ----------
+        name : str
+            Connection name (a key of the model's ``K_terms``/``D_terms``).
+        a, b : str
+            The two bodies connected (either may be ``"ground"``).
+        point : array_like
+            Joint point, reference frame, m.
+        """
         self._point_constraint(name, a, b, point)
         rows = self.rotation_map(b) - self.rotation_map(a)
         self._constraints.append(_Constraint(name + "_rot", rows, self._prefer(b, a, 3)))
@@ -180,9 +359,12 @@ class Assembly:
     def fix_center_of_mass(self, prefer: str | None = None) -> None:
         """Remove the system CM translation (seed eq 7): ``sum m_i x_i = 0``.
 
-        External forces then act in the CM frame, which leaves every relative
-        motion exact. ``prefer`` names the body whose translation is eliminated
-        (default: the heaviest).
+        External forces then act in the CM frame, which leaves every relative motion exact.
+
+        Parameters
+        ----------
+        prefer : str, optional
+            Body whose translation is eliminated (default: the heaviest).
         """
         rows = np.zeros((3, self.n_full))
         for i, b in enumerate(self.bodies):
@@ -209,16 +391,39 @@ class Assembly:
 
     # ------------------------------------------------------- inputs, outputs
     def add_force_input(self, name: str, body: str, point, frame=None) -> None:
-        """Three force inputs ``name_Fx/Fy/Fz`` (N, along ``frame`` axes) at ``point`` on a body."""
+        """Three force inputs ``name_Fx/Fy/Fz`` at ``point`` on a body.
+
+        Parameters
+        ----------
+        name : str
+            Prefix of the input names.
+        body : str
+            Body the force acts on.
+        point : array_like
+            Point of application, reference frame, m.
+        frame : array_like, optional
+            DCM whose columns are the axes used, in the reference frame (default: the
+            reference frame). Forces are in N along these axes.
+        """
         Cf = np.eye(3) if frame is None else np.asarray(frame, dtype=float)
         G = self.point_map(body, point).T @ Cf
         for j, ax in enumerate(_AXES):
             self._inputs.append((f"{name}_F{ax}", G[:, j]))
 
     def add_torque_input(self, name: str, body: str, frame=None, reaction: str | None = None):
-        """Three torque inputs ``name_Tx/Ty/Tz`` (N*m, along ``frame`` axes) on ``body``.
+        """Three torque inputs ``name_Tx/Ty/Tz`` on ``body``.
 
-        With ``reaction`` the torque is internal: ``+T`` on ``body``, ``-T`` on ``reaction``.
+        Parameters
+        ----------
+        name : str
+            Prefix of the input names.
+        body : str
+            Body the torque acts on (``+T``).
+        frame : array_like, optional
+            DCM whose columns are the axes used, in the reference frame (default: the
+            reference frame). Torques are in N*m along these axes.
+        reaction : str, optional
+            With a body here the torque is internal: ``-T`` acts on ``reaction``.
         """
         Cf = np.eye(3) if frame is None else np.asarray(frame, dtype=float)
         G = self.rotation_map(body)
@@ -230,7 +435,24 @@ class Assembly:
 
     def add_angle_outputs(self, name: str, body: str, frame=None, axes: str = _AXES,
                           relative_to: str | None = None, rates: bool = True) -> None:
-        """Outputs ``name_theta_<ax>`` (rad) and ``name_omega_<ax>`` (rad/s), ``frame`` axes."""
+        """Outputs ``name_theta_<ax>`` (rad) and ``name_omega_<ax>`` (rad/s) along ``frame`` axes.
+
+        Parameters
+        ----------
+        name : str
+            Prefix of the output names.
+        body : str
+            Body whose rotation is measured.
+        frame : array_like, optional
+            DCM whose columns are the axes used, in the reference frame (default: the
+            reference frame).
+        axes : str, optional
+            Which axes to output, a subset of ``"xyz"``.
+        relative_to : str, optional
+            Body whose rotation is subtracted (default: none, inertial).
+        rates : bool, optional
+            Also output the rates ``name_omega_<ax>``.
+        """
         Cf = np.eye(3) if frame is None else np.asarray(frame, dtype=float)
         G = self.rotation_map(body)
         if relative_to is not None:
@@ -244,7 +466,24 @@ class Assembly:
 
     def add_point_outputs(self, name: str, body: str, point, relative_to: str | None = None,
                           frame=None, rates: bool = False) -> None:
-        """Outputs ``name_d<ax>`` (m): motion of ``point`` on ``body``, minus ``relative_to``."""
+        """Outputs ``name_d<ax>`` (m): motion of ``point`` on ``body``, minus ``relative_to``.
+
+        Parameters
+        ----------
+        name : str
+            Prefix of the output names.
+        body : str
+            Body carrying the point.
+        point : array_like
+            The point, reference frame, m.
+        relative_to : str, optional
+            Body whose motion at the same point is subtracted.
+        frame : array_like, optional
+            DCM whose columns are the axes used, in the reference frame (default: the
+            reference frame).
+        rates : bool, optional
+            Also output the velocities ``name_v<ax>`` (m/s).
+        """
         Cf = np.eye(3) if frame is None else np.asarray(frame, dtype=float)
         G = self.point_map(body, point)
         if relative_to is not None:
@@ -257,12 +496,26 @@ class Assembly:
 
     # --------------------------------------------------------------- assemble
     def full_coordinate_names(self) -> list[str]:
+        """Names of the full coordinates, six per body.
+
+        Returns
+        -------
+        list of str
+            ``<body>_x/y/z`` (translations, m) and ``<body>_rx/ry/rz`` (rotations, rad).
+        """
         names = []
         for b in self.bodies:
             names += [f"{b.name}_{ax}" for ax in _AXES] + [f"{b.name}_r{ax}" for ax in _AXES]
         return names
 
     def mass_matrix_full(self) -> np.ndarray:
+        """Block-diagonal mass matrix of the full coordinates.
+
+        Returns
+        -------
+        numpy.ndarray
+            n_full x n_full, kg (translations) and kg*m^2 (rotations, reference frame).
+        """
         Mf = np.zeros((self.n_full, self.n_full))
         for i, b in enumerate(self.bodies):
             Mf[6 * i:6 * i + 3, 6 * i:6 * i + 3] = b.mass * np.eye(3)
@@ -270,7 +523,20 @@ class Assembly:
         return Mf
 
     def independent_map(self) -> tuple[np.ndarray, list[int]]:
-        """Return ``(N, independent)``: ``q_full = N @ q`` for the independent coordinates."""
+        """Map from the independent coordinates to the full ones.
+
+        Returns
+        -------
+        N : numpy.ndarray
+            ``q_full = N @ q`` (n_full x n_independent).
+        independent : list of int
+            Indices of the full coordinates kept as independent ones.
+
+        Raises
+        ------
+        ValueError
+            If the constraints are redundant or conflict.
+        """
         n = self.n_full
         if not self._constraints:
             return np.eye(n), list(range(n))
@@ -290,8 +556,16 @@ class Assembly:
     def assemble(self, n_rigid: int | None = None) -> SecondOrderModel:
         """Eliminate constraints and return the reduced second-order model.
 
-        ``n_rigid`` records the number of free (zero-frequency) modes; by default
-        it is counted from the stiffness null space.
+        Parameters
+        ----------
+        n_rigid : int, optional
+            Number of free (zero-frequency) modes to record; by default counted from the
+            stiffness null space (:func:`count_rigid_modes`).
+
+        Returns
+        -------
+        SecondOrderModel
+            The model in independent coordinates.
         """
         N, independent = self.independent_map()
         n = self.n_full
@@ -315,7 +589,22 @@ class Assembly:
 
 
 def count_rigid_modes(M: np.ndarray, K: np.ndarray, rtol: float = 1e-9) -> int:
-    """Number of zero-frequency modes of ``(M, K)``: eigenvalues of ``M^-1 K`` below ``rtol``."""
+    """Number of zero-frequency modes of ``(M, K)``: eigenvalues of ``M^-1 K`` below ``rtol``.
+
+    Parameters
+    ----------
+    M : numpy.ndarray
+        Mass matrix (kg, kg*m^2).
+    K : numpy.ndarray
+        Stiffness matrix (N/m, N*m/rad).
+    rtol : float, optional
+        Threshold relative to the largest eigenvalue modulus.
+
+    Returns
+    -------
+    int
+        Number of free modes.
+    """
     import scipy.linalg
 
     w = scipy.linalg.eigh(K, M, eigvals_only=True)

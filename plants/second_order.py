@@ -20,19 +20,40 @@ import scipy.linalg
 class SecondOrderModel:
     """Linear structural model in independent coordinates (SI units throughout).
 
-    Attributes:
-        name: model name.
-        coords: names of the independent coordinates (m or rad).
-        M: mass matrix (kg, kg*m^2), symmetric positive definite.
-        K_terms, D_terms: per-connection stiffness and damping matrices.
-        F: input map, generalised force per unit input (``n x m``).
-        inputs: input names (N or N*m).
-        Cq, q_outputs: displacement-type outputs ``y = Cq q`` (m or rad).
-        Cv, v_outputs: rate-type outputs ``y = Cv q'`` (m/s or rad/s).
-        body_of_coord: for each full coordinate, the body it belongs to.
-        N: map from independent to full coordinates (``q_full = N q``).
-        M_full: block-diagonal mass matrix of the full coordinates.
-        n_rigid: number of zero-frequency (free) modes of the structure.
+    ``M q'' + D q' + K q = F u`` with ``K = sum(K_terms)`` and ``D = sum(D_terms)``.
+
+    Attributes
+    ----------
+    name : str
+        Model name.
+    coords : tuple of str
+        Names of the independent coordinates (m or rad).
+    M : numpy.ndarray
+        Mass matrix (kg, kg*m^2), symmetric positive definite.
+    K_terms : dict of str to numpy.ndarray
+        Per-connection stiffness matrices (N/m, N*m/rad).
+    D_terms : dict of str to numpy.ndarray
+        Per-connection damping matrices (N*s/m, N*m*s/rad).
+    F : numpy.ndarray
+        Input map, generalised force per unit input (``n x m``).
+    inputs : tuple of str
+        Input names (N or N*m).
+    Cq : numpy.ndarray
+        Displacement-type output map ``y = Cq q`` (m or rad).
+    q_outputs : tuple of str
+        Names of those outputs.
+    Cv : numpy.ndarray
+        Rate-type output map ``y = Cv q'`` (m/s or rad/s).
+    v_outputs : tuple of str
+        Names of those outputs.
+    body_of_coord : tuple of str
+        For each full coordinate, the body it belongs to.
+    N : numpy.ndarray
+        Map from independent to full coordinates (``q_full = N q``).
+    M_full : numpy.ndarray
+        Block-diagonal mass matrix of the full coordinates (kg, kg*m^2).
+    n_rigid : int, optional
+        Number of zero-frequency (free) modes of the structure.
     """
 
     name: str
@@ -63,17 +84,36 @@ class SecondOrderModel:
 
     @property
     def outputs(self) -> tuple[str, ...]:
+        """All output names: displacement-type, then rate-type."""
         return self.q_outputs + self.v_outputs
 
     @property
     def states(self) -> tuple[str, ...]:
+        """State names of the first-order form: the coordinates, then ``<coord>_dot``."""
         return self.coords + tuple(f"{c}_dot" for c in self.coords)
 
     def scaled(self, term: str, factor: float, damping_factor: float | None = None):
         """Return a copy with connection ``term`` stiffness scaled by ``factor``.
 
-        Damping of the same term is scaled by ``damping_factor`` (default
-        ``sqrt(factor)``, which keeps the damping ratio of that connection).
+        Parameters
+        ----------
+        term : str
+            Connection name, a key of ``K_terms``.
+        factor : float
+            Stiffness factor (dimensionless).
+        damping_factor : float, optional
+            Factor on the damping of the same term (default ``sqrt(factor)``, which keeps
+            the damping ratio of that connection).
+
+        Returns
+        -------
+        SecondOrderModel
+            The modified copy.
+
+        Raises
+        ------
+        KeyError
+            If there is no connection ``term``.
         """
         if term not in self.K_terms:
             raise KeyError(f"no connection '{term}' in {self.name}; have {sorted(self.K_terms)}")
@@ -85,7 +125,13 @@ class SecondOrderModel:
         return replace(self, K_terms=K_terms, D_terms=D_terms)
 
     def state_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return ``(A, B, C)`` of the first-order form with state ``[q, q']``."""
+        """Return ``(A, B, C)`` of the first-order form with state ``[q, q']``.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``A`` (2n x 2n, 1/s), ``B`` (2n x m), ``C`` (p x 2n); outputs as :attr:`outputs`.
+        """
         n = len(self.coords)
         Minv = np.linalg.inv(self.M)
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ self.K, -Minv @ self.D]])
@@ -95,14 +141,33 @@ class SecondOrderModel:
         return A, B, C
 
     def to_statespace(self) -> control.StateSpace:
-        """The model as a ``control.StateSpace`` with named states, inputs and outputs."""
+        """The model as a ``control.StateSpace`` with named states, inputs and outputs.
+
+        Returns
+        -------
+        control.StateSpace
+            States :attr:`states`, inputs :attr:`inputs` (N, N*m), outputs :attr:`outputs`
+            (m, rad, m/s, rad/s); no feedthrough.
+        """
         A, B, C = self.state_matrices()
         D = np.zeros((C.shape[0], B.shape[1]))
         return control.ss(A, B, C, D, name=self.name, states=list(self.states),
                           inputs=list(self.inputs), outputs=list(self.outputs))
 
     def energy_by_body(self, q: np.ndarray) -> dict[str, float]:
-        """Kinetic-energy-like share of each body for a (complex) coordinate vector ``q``."""
+        """Kinetic-energy-like share of each body for a (complex) coordinate vector ``q``.
+
+        Parameters
+        ----------
+        q : numpy.ndarray
+            Independent-coordinate vector (m, rad), e.g. a mode shape.
+
+        Returns
+        -------
+        dict of str to float
+            ``Re(conj(q_full_i) (M_full q_full)_i)`` summed over each body's coordinates
+            (kg*m^2 per unit amplitude squared).
+        """
         qf = self.N @ q
         out: dict[str, float] = {}
         for i, body in enumerate(self.body_of_coord):
@@ -112,12 +177,19 @@ class SecondOrderModel:
         return out
 
     def mode_table(self) -> pd.DataFrame:
-        """Open-loop modes: frequency (Hz), damping ratio and the dominant body.
+        """Open-loop modes: frequency, damping ratio and the dominant body.
 
-        The ``n_rigid`` free modes come first (frequency 0, shapes from the null
-        space of ``K``), then one row per complex pair or real eigenvalue of the
-        state matrix, sorted by frequency. The dominant body carries the largest
-        share of the mode's kinetic energy (of its displacement for free modes).
+        The ``n_rigid`` free modes come first (frequency 0, shapes from the null space
+        of ``K``), then one row per complex pair or real eigenvalue of the state
+        matrix, sorted by frequency. The dominant body carries the largest share of the
+        mode's kinetic energy (of its displacement for free modes).
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``freq_hz`` (Hz), ``damping`` (ratio), ``dominant`` (body name,
+            ``free (<body>)`` for free modes), ``share`` (its energy fraction), ``re`` and
+            ``im`` (real part and modulus of the imaginary part of the eigenvalue, 1/s).
         """
         rows = []
         if self.n_rigid:
