@@ -89,10 +89,17 @@ def _peak_x(g: Callable[[np.ndarray], np.ndarray]) -> float:
 
 @dataclass(frozen=True, eq=False)
 class ProfileKnots:
-    """Knots of a piecewise-linear force: times ``t_s`` (s, non-decreasing), values ``force_n`` (N).
+    """Knots of a piecewise-linear force.
 
     The force is linear between consecutive knots and zero outside the first and
     last knot. A jump appears as two knots at the same time (left value first).
+
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        Knot times, s, non-decreasing.
+    force_n : numpy.ndarray
+        Force at the knots, N.
     """
 
     t_s: np.ndarray
@@ -103,11 +110,20 @@ class ProfileKnots:
 class CrewMotionProfile:
     """Crew-motion force profile (see the module docstring for the shapes).
 
-    ``shape`` "A" or "B"; ``pulse_interval_s`` the triangle duration ``a`` (s);
-    ``amplitude_n`` the peak force ``B`` (N, sign allowed); ``direction`` the
-    force direction in orbiter axes (normalised on construction); ``start_s``
-    the absolute time (s) at which the profile starts (centre at
-    ``start_s + 2a``); ``point`` the point of application, metadata only.
+    Attributes
+    ----------
+    shape : {"A", "B"}, optional
+        Profile shape.
+    pulse_interval_s : float, optional
+        Triangle duration ``a``, s.
+    amplitude_n : float, optional
+        Peak force ``B``, N (sign allowed).
+    direction : tuple of float, optional
+        Force direction in orbiter axes (normalised on construction).
+    start_s : float, optional
+        Absolute time at which the profile starts, s (centre at ``start_s + 2a``).
+    point : str, optional
+        Point of application; metadata only.
     """
 
     shape: str = "A"
@@ -156,13 +172,29 @@ class CrewMotionProfile:
         return ProfileKnots(t_s=t, force_n=np.asarray(f, dtype=float))
 
     def breakpoints(self) -> ProfileKnots:
-        """Knots of the profile in absolute time; jumps are repeated times (left value first)."""
+        """Knots of the profile in absolute time; jumps are repeated times (left value first).
+
+        Returns
+        -------
+        ProfileKnots
+            A copy of the knots (s, N).
+        """
         return ProfileKnots(t_s=self._knots.t_s.copy(), force_n=self._knots.force_n.copy())
 
     def force(self, t) -> np.ndarray:
-        """Signed force magnitude along ``direction`` (N) at absolute times ``t`` (s).
+        """Signed force magnitude along ``direction`` at absolute times ``t``.
 
         Right-continuous at the jumps of shape A (the value just after the jump).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Absolute times, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Force, N, shape of ``t``.
         """
         t = np.asarray(t, dtype=float)
         kt, kf = self._knots.t_s, self._knots.force_n
@@ -172,20 +204,47 @@ class CrewMotionProfile:
         return np.where(inside, kf[i] + frac * (kf[i + 1] - kf[i]), 0.0)
 
     def force_vector(self, t) -> np.ndarray:
-        """Force vector (N) in orbiter axes at times ``t`` (s), shape ``t.shape + (3,)``."""
+        """Force vector in orbiter axes at times ``t``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Absolute times, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Force, N, shape ``t.shape + (3,)``.
+        """
         return self.force(t)[..., None] * np.asarray(self.direction)
 
     def fourier_transform(self, omega) -> np.ndarray:
-        """Analytic ``F(jw) = int f(tau) exp(-j w tau) dtau`` about the centre (N*s), w in rad/s.
+        """Analytic ``F(jw) = int f(tau) exp(-j w tau) dtau`` about the centre.
 
         Purely imaginary (the profile is odd). The transform in absolute time is
         ``exp(-j w centre_s) * F(jw)``.
+
+        Parameters
+        ----------
+        omega : float or array_like
+            Angular frequency w, rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``F(jw)``, N*s.
         """
         x = self.pulse_interval_s * np.asarray(omega, dtype=float)
         return -2j * self.amplitude_n * self.pulse_interval_s * _SPECTRA[self.shape](x)
 
     def spectral_peak_hz(self) -> float:
-        """Frequency (Hz) of the maximum of ``|F(j 2 pi f)|``; depends on ``a`` only (f ~ 1/a)."""
+        """Frequency of the maximum of ``|F(j 2 pi f)|``; depends on ``a`` only (f ~ 1/a).
+
+        Returns
+        -------
+        float
+            The peak frequency, Hz.
+        """
         return _peak_x(_SPECTRA[self.shape]) / (2 * np.pi * self.pulse_interval_s)
 
 
@@ -198,13 +257,29 @@ _H5_VARIANTS: dict[str, Callable[[np.ndarray], np.ndarray]] = {**_SPECTRA, "A-oc
 
 @dataclass(frozen=True)
 class H5Check:
-    """Result of the H5 check (crew spectrum peak). Frequencies in Hz, intervals in s.
+    """Result of the H5 check (crew spectrum peak).
 
-    ``peak_hz[v]`` is our peak for variant ``v`` ("A", "B", and "A-ocr" = the
-    OCR'd eq. 5 with ``cos 2aw``) at ``pulse_interval_s``;
-    ``relative_deviation[v] = peak/seed - 1``; ``interval_for_seed_peak_s[v]``
-    is the ``a`` that would put the peak at the seed value (the peak scales as
-    ``1/a``); ``reproduced`` is True when some variant is within ``tolerance``.
+    Variants ``v`` are "A", "B" and "A-ocr" (the OCR'd eq. 5 with ``cos 2aw``).
+
+    Attributes
+    ----------
+    seed_peak_hz : float
+        The seed's peak frequency, Hz.
+    pulse_interval_s : float
+        Pulse interval ``a`` used, s.
+    tolerance : float
+        Relative deviation accepted as "reproduced".
+    peak_hz : dict of str to float
+        Our peak for each variant at ``pulse_interval_s``, Hz.
+    relative_deviation : dict of str to float
+        ``peak/seed - 1`` per variant.
+    interval_for_seed_peak_s : dict of str to float
+        The ``a`` that would put each variant's peak at the seed value, s (the peak
+        scales as ``1/a``).
+    reproduced : bool
+        True when some variant is within ``tolerance``.
+    verdict : str
+        One-paragraph statement of the comparison.
     """
 
     seed_peak_hz: float
@@ -221,8 +296,20 @@ def h5_spectral_peak_check(pulse_interval_s: float = 0.8, seed_peak_hz: float = 
                            tolerance: float = 0.10) -> H5Check:
     """Compare the crew-disturbance spectral peak with the seed's 0.16 Hz (H5).
 
-    ``tolerance`` is the relative deviation accepted as "reproduced" (the seed
-    value was read off a plot, so 10% by default).
+    Parameters
+    ----------
+    pulse_interval_s : float, optional
+        Pulse interval ``a``, s.
+    seed_peak_hz : float, optional
+        The seed's peak frequency, Hz.
+    tolerance : float, optional
+        Relative deviation accepted as "reproduced" (the seed value was read off a
+        plot, so 10% by default).
+
+    Returns
+    -------
+    H5Check
+        Peaks per variant (Hz), deviations and the verdict.
     """
     x_peak = {name: _peak_x(g) for name, g in _H5_VARIANTS.items()}
     peak = {name: x / (2 * np.pi * pulse_interval_s) for name, x in x_peak.items()}

@@ -23,7 +23,25 @@ INTEGRAL_COEFF = 6.64
 
 
 def table_gains(inertia_kgm2: float, bandwidth_hz: float) -> PIDGains:
-    """Table 2-4 gains for an axis of inertia ``J`` (kg*m^2) at loop bandwidth ``f`` (Hz)."""
+    """Table 2-4 gains for an axis of inertia ``J`` at loop bandwidth ``f``.
+
+    Parameters
+    ----------
+    inertia_kgm2 : float
+        Axis inertia ``J``, kg*m^2 (finite, > 0).
+    bandwidth_hz : float
+        Loop bandwidth ``f``, Hz (finite, > 0).
+
+    Returns
+    -------
+    PIDGains
+        ``K_R`` (N*m*s/rad), ``K_P`` (N*m/rad) and ``K_I`` (N*m/(rad*s)).
+
+    Raises
+    ------
+    ValueError
+        If the inertia or the bandwidth is not finite and positive.
+    """
     J, f = float(inertia_kgm2), float(bandwidth_hz)
     if not (J > 0 and f > 0 and np.isfinite(J) and np.isfinite(f)):
         raise ValueError(f"inertia and bandwidth must be finite and > 0, got J={J}, f={f}")
@@ -32,6 +50,19 @@ def table_gains(inertia_kgm2: float, bandwidth_hz: float) -> PIDGains:
 
 
 def gains_for_bandwidth(inertia_kgm2: float, bandwidth_hz_target: float) -> PIDGains:
-    """Table 2-4 gains rescaled so the -3 dB point lands exactly on the target (Hz)."""
+    """Table 2-4 gains rescaled so the -3 dB point lands exactly on the target.
+
+    Parameters
+    ----------
+    inertia_kgm2 : float
+        Axis inertia, kg*m^2.
+    bandwidth_hz_target : float
+        Wanted -3 dB bandwidth (:func:`design.gains.bandwidth_hz`), Hz.
+
+    Returns
+    -------
+    PIDGains
+        The rescaled Table 2-4 gains (SI).
+    """
     ratio = bandwidth_hz(1.0, table_gains(1.0, 1.0))
     return table_gains(inertia_kgm2, bandwidth_hz_target / ratio)

@@ -22,7 +22,23 @@ from arcsec.plants.second_order import SecondOrderModel
 
 
 def build_two_body(p: ParamSet) -> SecondOrderModel:
-    """Assemble the two-body model from a ``two-body`` parameter set."""
+    """Assemble the two-body model from a ``two-body`` parameter set.
+
+    Parameters
+    ----------
+    p : ParamSet
+        A ``two-body`` parameter set (SI after unit conversion).
+
+    Returns
+    -------
+    SecondOrderModel
+        The two-body IOG model.
+
+    Raises
+    ------
+    ValueError
+        If the set is not of kind ``two-body``.
+    """
     if p.kind != "two-body":
         raise ValueError(f"{p.path}: kind '{p.kind}' is not the two-body model")
     asm = Assembly("iog-two-body")

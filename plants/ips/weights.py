@@ -11,7 +11,23 @@ from arcsec.plants.params import ParamSet
 
 
 def system_weight_kg(p: ParamSet) -> dict[str, float]:
-    """Weight items (kg) and their ``total`` for an ``ips-*`` parameter set."""
+    """Weight items and their ``total`` for an ``ips-*`` parameter set.
+
+    Parameters
+    ----------
+    p : ParamSet
+        An ``ips-*`` parameter set.
+
+    Returns
+    -------
+    dict of str to float
+        Table 6-1 weight items and ``total``, kg.
+
+    Raises
+    ------
+    ValueError
+        If the set's kind has no Table 6-1 weight.
+    """
     if p.kind in ("ips-iog", "ips-sepb"):
         items = {"pedestal": p["mass.m4"], "inner_gimbal": p["mass.m5"]}
     elif p.kind == "ips-fp":
