@@ -55,7 +55,15 @@ _TWO_PI = 2 * np.pi
 
 @dataclass(frozen=True)
 class FactorRange:
-    """Closed range ``[lo, hi]`` of one factor, sampled uniformly or log-uniformly."""
+    """Closed range ``[lo, hi]`` of one factor, sampled uniformly or log-uniformly.
+
+    Attributes
+    ----------
+    lo, hi : float
+        Ends of the range, in the factor's unit (see :data:`FACTORS`).
+    log : bool, optional
+        Map logarithmically (for scale factors; needs ``lo > 0``).
+    """
 
     lo: float
     hi: float
@@ -66,7 +74,18 @@ class FactorRange:
             raise ValueError(f"bad factor range [{self.lo}, {self.hi}] (log: {self.log})")
 
     def map(self, u: np.ndarray) -> np.ndarray:
-        """Values for unit-interval coordinates ``u``."""
+        """Values for unit-interval coordinates ``u``.
+
+        Parameters
+        ----------
+        u : numpy.ndarray
+            Coordinates in [0, 1].
+
+        Returns
+        -------
+        numpy.ndarray
+            Factor values in the factor's unit, same shape.
+        """
         if self.log:
             return self.lo * (self.hi / self.lo) ** u
         return self.lo + (self.hi - self.lo) * u
@@ -74,7 +93,21 @@ class FactorRange:
 
 @dataclass(frozen=True)
 class PayloadFamily:
-    """Factor ranges; ``offset_m`` maps each option to its CM-offset range (m)."""
+    """Factor ranges of the telescope family.
+
+    Attributes
+    ----------
+    mass_kg : FactorRange
+        Telescope mass, kg.
+    extent_m : FactorRange
+        RMS extent of the mass along each own axis, m (shared by x, y, z).
+    offset_m : Mapping of str to FactorRange
+        CM-offset range of each option, m.
+    interface_hz : FactorRange
+        Interface frequency, Hz.
+    look_angle_deg : FactorRange
+        Look angle, degrees.
+    """
 
     mass_kg: FactorRange
     extent_m: FactorRange
@@ -83,23 +116,74 @@ class PayloadFamily:
     look_angle_deg: FactorRange
 
     def ranges(self, option: str) -> tuple[FactorRange, ...]:
-        """The range of every factor (order of :data:`FACTORS`) for ``option``."""
+        """The range of every factor (order of :data:`FACTORS`) for ``option``.
+
+        Parameters
+        ----------
+        option : str
+            Option name, a key of ``offset_m``.
+
+        Returns
+        -------
+        tuple of FactorRange
+            Seven ranges, units as in :data:`FACTORS`.
+        """
         return (self.mass_kg, self.extent_m, self.extent_m, self.extent_m,
                 self.offset_m[option], self.interface_hz, self.look_angle_deg)
 
     @staticmethod
     def unit_sample(n: int, seed: int) -> np.ndarray:
-        """Latin-hypercube sample of ``n`` points in the unit cube, shape (n, 7)."""
+        """Latin-hypercube sample of ``n`` points in the unit cube.
+
+        Parameters
+        ----------
+        n : int
+            Number of points.
+        seed : int
+            Seed of ``scipy.stats.qmc.LatinHypercube``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n, 7), values in [0, 1].
+        """
         return qmc.LatinHypercube(d=len(FACTORS), seed=seed).random(n)
 
     def physical(self, option: str, unit: np.ndarray) -> np.ndarray:
-        """Factor values (columns of :data:`FACTORS`) of unit-cube points for ``option``."""
+        """Factor values (columns of :data:`FACTORS`) of unit-cube points for ``option``.
+
+        Parameters
+        ----------
+        option : str
+            Option name, a key of ``offset_m``.
+        unit : numpy.ndarray
+            Unit-cube points, shape (n, 7).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n, 7): kg, m, m, m, m, Hz, degrees.
+        """
         return np.column_stack([r.map(unit[:, j]) for j, r in enumerate(self.ranges(option))])
 
 
 @dataclass(frozen=True)
 class Payload:
-    """One telescope: the factors of :data:`FACTORS` (SI, look angle in deg)."""
+    """One telescope: the factors of :data:`FACTORS`.
+
+    Attributes
+    ----------
+    mass_kg : float
+        Mass, kg.
+    extent_m : tuple of float
+        RMS extents of the mass along its own x, y, z axes, m.
+    cm_offset_m : float
+        Distance of its CM from the gimbal point along the optical axis, m.
+    interface_hz : float
+        Frequency of the interface that carries it, Hz.
+    look_angle_deg : float
+        Look angle, degrees.
+    """
 
     mass_kg: float
     extent_m: tuple[float, float, float]
@@ -109,6 +193,18 @@ class Payload:
 
     @classmethod
     def from_row(cls, row) -> Payload:
+        """The payload of one row of :meth:`PayloadFamily.physical`.
+
+        Parameters
+        ----------
+        row : sequence of float
+            Seven factor values in the order of :data:`FACTORS` (kg, m, m, m, m, Hz, degrees).
+
+        Returns
+        -------
+        Payload
+            The telescope.
+        """
         m, sx, sy, sz, h, f, look = (float(v) for v in row)
         return cls(m, (sx, sy, sz), h, f, look)
 
@@ -133,7 +229,22 @@ def _rotational_interface(section: str, inertia: np.ndarray, f_hz: float) -> dic
 
 
 def gimbal_overrides(payload: Payload, base: ParamSet) -> dict[str, str]:
-    """IOG or SEPB overrides that make ``payload`` the telescope (body 6)."""
+    """IOG or SEPB overrides that make ``payload`` the telescope (body 6).
+
+    Parameters
+    ----------
+    payload : Payload
+        The telescope.
+    base : ParamSet
+        The option's parameter set (for the gimbal arm ``r2 + r3``).
+
+    Returns
+    -------
+    dict of str to str
+        ``mass.m6`` (kg), ``inertia.J6`` (kg*m^2), ``geometry.r4`` (m),
+        ``pointing.look_angle`` (deg) and the 5-6 interface stiffness and damping, as
+        value strings with units.
+    """
     arm = float((base["geometry.r2"] + base["geometry.r3"])[2])
     J = payload.inertia_kgm2
     return {"mass.m6": f"{payload.mass_kg!r} kg", "inertia.J6": _vector(J, "kg*m^2"),
@@ -146,7 +257,24 @@ def pallet_overrides(payload: Payload, base: ParamSet, reference_mass_kg: float,
                      reference_inertia_kgm2: np.ndarray) -> dict[str, str]:
     """FP overrides: body 3 as pallet structure plus ``payload`` on locked gimbals.
 
-    ``reference_*`` is the telescope the Table 2-3 body 3 already holds (kg, kg*m^2).
+    Parameters
+    ----------
+    payload : Payload
+        The telescope.
+    base : ParamSet
+        The ``ips-fp`` parameter set.
+    reference_mass_kg : float
+        Mass of the telescope the Table 2-3 body 3 already holds, kg.
+    reference_inertia_kgm2 : numpy.ndarray
+        Its principal inertias, kg*m^2.
+
+    Returns
+    -------
+    dict of str to str
+        ``mass.m3`` (kg), ``inertia.J3`` (kg*m^2), ``geometry.R230`` and
+        ``geometry.RE30`` (m), ``interface_23.K_per_hz2`` (N/m/Hz^2),
+        ``interface_23.D_per_hz`` (N*s/m/Hz) and the rotational interface terms, as
+        value strings with units.
     """
     m_struct = base["mass.m3"] - reference_mass_kg
     J_struct = base["inertia.J3"] - reference_inertia_kgm2

@@ -83,12 +83,39 @@ def _add_pallet(asm: Assembly, p: ParamSet) -> tuple[np.ndarray, np.ndarray, np.
 
 
 def look_angle_dcm(look_angle_rad: float) -> np.ndarray:
-    """DCM from body-5/6 axes to body-4 axes (seed 4T5) for a look angle about y (rad)."""
+    """DCM from body-5/6 axes to body-4 axes (seed 4T5) for a look angle about y.
+
+    Parameters
+    ----------
+    look_angle_rad : float
+        Look angle, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        3 x 3 DCM.
+    """
     return rotation("y", look_angle_rad)
 
 
 def build_gimbal_system(p: ParamSet) -> SecondOrderModel:
-    """Six-body IOG (``ips-iog``) or SEPB (``ips-sepb``) model from validated parameters."""
+    """Six-body IOG (``ips-iog``) or SEPB (``ips-sepb``) model from validated parameters.
+
+    Parameters
+    ----------
+    p : ParamSet
+        An ``ips-iog`` or ``ips-sepb`` parameter set (SI after unit conversion).
+
+    Returns
+    -------
+    SecondOrderModel
+        The six-body model.
+
+    Raises
+    ------
+    ValueError
+        If the set is of another kind.
+    """
     if p.kind not in ("ips-iog", "ips-sepb"):
         raise ValueError(f"{p.path}: kind '{p.kind}' is not a gimbal system (ips-iog, ips-sepb)")
     asm = Assembly(p.kind.removeprefix("ips-"))
@@ -126,7 +153,23 @@ def build_gimbal_system(p: ParamSet) -> SecondOrderModel:
 
 
 def build_floated_pallet(p: ParamSet) -> SecondOrderModel:
-    """Floated Pallet (``ips-fp``): orbiter and the two pallet bodies on the 1-2 suspension."""
+    """Floated Pallet (``ips-fp``): orbiter and the two pallet bodies on the 1-2 suspension.
+
+    Parameters
+    ----------
+    p : ParamSet
+        An ``ips-fp`` parameter set (SI after unit conversion).
+
+    Returns
+    -------
+    SecondOrderModel
+        The Floated Pallet model.
+
+    Raises
+    ------
+    ValueError
+        If the set is of another kind.
+    """
     if p.kind != "ips-fp":
         raise ValueError(f"{p.path}: kind '{p.kind}' is not the floated pallet (ips-fp)")
     asm = Assembly("fp")

@@ -24,7 +24,25 @@ TELESCOPES = ("baseline", "slewing")
 
 
 def build_slewing_linear(p: ParamSet, telescope: str = "baseline") -> SecondOrderModel:
-    """Assemble the linear three-body model with the ``baseline`` or ``slewing`` telescope."""
+    """Assemble the linear three-body model with the ``baseline`` or ``slewing`` telescope.
+
+    Parameters
+    ----------
+    p : ParamSet
+        A slewing-model parameter set (SI after unit conversion).
+    telescope : {"baseline", "slewing"}, optional
+        Which telescope of the set to mount.
+
+    Returns
+    -------
+    SecondOrderModel
+        The linear three-body model.
+
+    Raises
+    ------
+    ValueError
+        If ``telescope`` is unknown or the set is not of the slewing kind.
+    """
     if p.kind != "slewing":
         raise ValueError(f"{p.path}: kind '{p.kind}' is not the slewing model")
     if telescope not in TELESCOPES:

@@ -41,7 +41,26 @@ def _check(J1: float, J2: float, K: float, D: float) -> None:
 
 def two_inertia_model(J1: float, J2: float, K: float, D: float,
                       name: str = "two-inertia") -> SecondOrderModel:
-    """The two-body plant of the module docstring as a second-order model (SI units)."""
+    """The two-body plant of the module docstring as a second-order model (SI units).
+
+    Parameters
+    ----------
+    J1 : float
+        Inertia of body 1 (actuated), kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K : float
+        Interface stiffness, N*m/rad.
+    D : float
+        Interface damping, N*m*s/rad.
+    name : str, optional
+        Model name.
+
+    Returns
+    -------
+    SecondOrderModel
+        Coordinates ``theta_1``, ``theta_2`` (rad), one connection term ``"interface"``.
+    """
     _check(J1, J2, K, D)
     relative = np.array([[1.0, -1.0], [-1.0, 1.0]])
     M = np.diag([float(J1), float(J2)])
@@ -56,7 +75,26 @@ def two_inertia_model(J1: float, J2: float, K: float, D: float,
 
 def two_inertia(J1: float, J2: float, K: float, D: float,
                 name: str = "two-inertia") -> control.StateSpace:
-    """Named state space of the two-body plant: 4 states, input ``torque_1`` (N*m)."""
+    """Named state space of the two-body plant: 4 states, input ``torque_1`` (N*m).
+
+    Parameters
+    ----------
+    J1 : float
+        Inertia of body 1 (actuated), kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K : float
+        Interface stiffness, N*m/rad.
+    D : float
+        Interface damping, N*m*s/rad.
+    name : str, optional
+        System name.
+
+    Returns
+    -------
+    control.StateSpace
+        Outputs ``theta_1``, ``theta_2`` (rad), ``omega_1``, ``omega_2`` (rad/s).
+    """
     return two_inertia_model(J1, J2, K, D, name).to_statespace()
 
 
@@ -64,7 +102,30 @@ def rate_transfer(J1: float, J2: float, K: float, D: float,
                   body: int) -> tuple[np.ndarray, np.ndarray]:
     """``(num, den)`` of ``w_body / T`` (eq 7 for body 1, eq 8 for body 2), descending in s.
 
-    Units: (rad/s)/(N*m). The denominator keeps its factor ``s`` (free rigid mode).
+    The denominator keeps its factor ``s`` (free rigid mode).
+
+    Parameters
+    ----------
+    J1 : float
+        Inertia of body 1 (actuated), kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K : float
+        Interface stiffness, N*m/rad.
+    D : float
+        Interface damping, N*m*s/rad.
+    body : {1, 2}
+        Body whose rate is the output.
+
+    Returns
+    -------
+    num, den : numpy.ndarray
+        Polynomial coefficients, highest power first; the transfer is in (rad/s)/(N*m).
+
+    Raises
+    ------
+    ValueError
+        If ``body`` is not 1 or 2.
     """
     _check(J1, J2, K, D)
     if body not in (1, 2):
@@ -75,18 +136,59 @@ def rate_transfer(J1: float, J2: float, K: float, D: float,
 
 
 def break_frequency(J1: float, J2: float, K: float) -> float:
-    """Second-order-lag break frequency ``w_B = [K (J1 + J2)/(J1 J2)]^(1/2)`` (rad/s)."""
+    """Second-order-lag break frequency ``w_B = [K (J1 + J2)/(J1 J2)]^(1/2)``.
+
+    Parameters
+    ----------
+    J1 : float
+        Inertia of body 1 (actuated), kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K : float
+        Interface stiffness, N*m/rad.
+
+    Returns
+    -------
+    float
+        ``w_B``, rad/s.
+    """
     _check(J1, J2, K, 0.0)
     return float(np.sqrt(K * (J1 + J2) / (J1 * J2)))
 
 
 def cantilever_frequency(J2: float, K: float) -> float:
-    """Interface frequency with body 1 held fixed, ``(K/J2)^(1/2)`` (rad/s)."""
+    """Interface frequency with body 1 held fixed, ``(K/J2)^(1/2)``.
+
+    Parameters
+    ----------
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K : float
+        Interface stiffness, N*m/rad.
+
+    Returns
+    -------
+    float
+        The frequency, rad/s.
+    """
     _check(1.0, J2, K, 0.0)
     return float(np.sqrt(K / J2))
 
 
 def inertia_ratio(J1: float, J2: float) -> float:
-    """Loop-gain rise of a co-located loop above the interface frequency, ``(J1 + J2)/J1``."""
+    """Loop-gain rise of a co-located loop above the interface frequency, ``(J1 + J2)/J1``.
+
+    Parameters
+    ----------
+    J1 : float
+        Inertia of body 1 (actuated), kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+
+    Returns
+    -------
+    float
+        The ratio (dimensionless).
+    """
     _check(J1, J2, 0.0, 0.0)
     return (J1 + J2) / J1
