@@ -55,11 +55,19 @@ _TANH_ACCEL_PEAK = 4 / (3 * np.sqrt(3))   # max |tanh''|, at tanh = 1/sqrt(3)
 
 @dataclass(frozen=True)
 class TanhProfile:
-    """``theta(t) = A tanh((t_c - t)/tau)`` (rad), the seed's slew profiles (eqs 1-4).
+    """``theta(t) = A tanh((t_c - t)/tau)``, the seed's slew profiles (eqs 1-4).
 
-    ``amplitude_rad`` A, ``center_s`` t_c (the peak-rate instant), ``tau_s`` tau.
     The rate is ``-(A/tau) sech^2((t_c - t)/tau)``. Works on floats, numpy arrays
     and casadi symbols.
+
+    Attributes
+    ----------
+    amplitude_rad : float
+        Amplitude A, rad.
+    center_s : float
+        Centre t_c (the peak-rate instant), s.
+    tau_s : float
+        Time constant tau, s.
     """
 
     amplitude_rad: float
@@ -72,15 +80,48 @@ class TanhProfile:
         return lib.tanh(z), 1 / lib.cosh(z) ** 2
 
     def angle(self, t):
-        """``theta`` (rad)."""
+        """``theta`` at ``t``.
+
+        Parameters
+        ----------
+        t : float, numpy.ndarray or casadi expression
+            Time, s.
+
+        Returns
+        -------
+        same type as ``t``
+            Angle, rad.
+        """
         return self.amplitude_rad * self._tanh_sech2(t)[0]
 
     def rate(self, t):
-        """``theta'`` (rad/s)."""
+        """``theta'`` at ``t``.
+
+        Parameters
+        ----------
+        t : float, numpy.ndarray or casadi expression
+            Time, s.
+
+        Returns
+        -------
+        same type as ``t``
+            Rate, rad/s.
+        """
         return -self.peak_rate_radps * self._tanh_sech2(t)[1]
 
     def accel(self, t):
-        """``theta''`` (rad/s^2)."""
+        """``theta''`` at ``t``.
+
+        Parameters
+        ----------
+        t : float, numpy.ndarray or casadi expression
+            Time, s.
+
+        Returns
+        -------
+        same type as ``t``
+            Acceleration, rad/s^2.
+        """
         tanh, sech2 = self._tanh_sech2(t)
         return -2 * self.amplitude_rad / self.tau_s**2 * tanh * sech2
 
@@ -107,7 +148,17 @@ class TanhProfile:
 
 @dataclass(frozen=True)
 class EigenaxisSlew:
-    """Rotation about a fixed unit ``axis`` (reference frame) by ``profile(t)``."""
+    """Rotation about a fixed unit ``axis`` (reference frame) by ``profile(t)``.
+
+    Attributes
+    ----------
+    profile : TanhProfile
+        Slew angle history (rad).
+    axis : tuple of float
+        Unit rotation axis, reference frame.
+    reference : tuple of float, optional
+        Attitude quaternion ``[w, x, y, z]`` at zero slew angle.
+    """
 
     profile: TanhProfile
     axis: tuple[float, float, float]
@@ -119,18 +170,50 @@ class EigenaxisSlew:
             raise ValueError(f"slew axis must be a unit vector, got {self.axis}")
 
     def attitude(self, angle_rad):
-        """Commanded quaternion for a slew angle (rad)."""
+        """Commanded quaternion for a slew angle.
+
+        Parameters
+        ----------
+        angle_rad : float or casadi expression
+            Slew angle, rad.
+
+        Returns
+        -------
+        casadi.DM or casadi expression
+            ``reference (x) rotation(axis, angle)``.
+        """
         return quat.multiply(ca.DM(self.reference),
                              quat.from_axis_angle(ca.DM(self.axis), angle_rad))
 
     def rate_body(self, rate_radps):
-        """Commanded rate in commanded-body axes (rad/s) for a slew rate."""
+        """Commanded rate in commanded-body axes for a slew rate.
+
+        Parameters
+        ----------
+        rate_radps : float or casadi expression
+            Slew rate, rad/s.
+
+        Returns
+        -------
+        casadi.DM or casadi expression
+            ``axis * rate``, rad/s (3 x 1).
+        """
         return ca.DM(self.axis) * rate_radps
 
 
 @dataclass(frozen=True)
 class SlewController:
-    """Per-axis gains (body axes x, y, z), the gyro and the torquer of the slew law."""
+    """Per-axis gains (body axes x, y, z), the gyro and the torquer of the slew law.
+
+    Attributes
+    ----------
+    gains : tuple of PIDGains
+        Rate, position and integral gains of the x, y and z axes (SI).
+    gyro : SecondOrderLag
+        Gyro dynamics.
+    torquer : FirstOrderLag
+        Torquer dynamics.
+    """
 
     gains: tuple[PIDGains, PIDGains, PIDGains]
     gyro: SecondOrderLag
@@ -140,10 +223,25 @@ class SlewController:
         return ca.DM([getattr(g, name) for g in self.gains])
 
     def dynamics(self, xc, omega, t, slew: EigenaxisSlew):
-        """``(xc', torque)``: controller state derivative and the applied torque (N*m).
+        """Controller state derivative and the applied torque.
 
-        ``xc`` controller state, ``omega`` the body's inertial rate (rad/s, body axes),
-        ``t`` time (s); casadi expressions.
+        Parameters
+        ----------
+        xc : casadi expression
+            Controller state (18, see the module docstring).
+        omega : casadi expression
+            The body's inertial rate, body axes, rad/s.
+        t : casadi expression
+            Time, s.
+        slew : EigenaxisSlew
+            The commanded slew.
+
+        Returns
+        -------
+        xc_dot : casadi expression
+            Controller state derivative.
+        torque : casadi expression
+            Applied torque, body axes, N*m.
         """
         wn, zeta = 2 * np.pi * self.gyro.freq_hz, self.gyro.damping
         lag = lambda y, ydot, target: wn**2 * (target - y) - 2 * zeta * wn * ydot  # noqa: E731
@@ -161,9 +259,25 @@ class SlewController:
         return xc_dot, torque
 
     def initial_state(self, slew: EigenaxisSlew, t0: float, torque) -> np.ndarray:
-        """Controller state on the command at ``t0`` (s) with zero error, applying
-        ``torque`` (N*m, body axes): filter and gyro lag the command by ``2 zeta/w_n``
-        (their steady state on a ramp), the integral holds the torque."""
+        """Controller state on the command at ``t0`` with zero error, applying ``torque``.
+
+        Filter and gyro lag the command by ``2 zeta/w_n`` (their steady state on a
+        ramp), the integral holds the torque.
+
+        Parameters
+        ----------
+        slew : EigenaxisSlew
+            The commanded slew.
+        t0 : float
+            Start time, s.
+        torque : array_like
+            Torque to apply at ``t0``, body axes, N*m.
+
+        Returns
+        -------
+        numpy.ndarray
+            Controller state (18,).
+        """
         lag_s = 2 * self.gyro.damping / (2 * np.pi * self.gyro.freq_hz)
         pr = slew.profile
         theta_f = pr.angle(t0) - lag_s * pr.rate(t0)
@@ -176,6 +290,21 @@ class SlewController:
 
 
 def tracking_error(q_true, t, slew: EigenaxisSlew):
-    """True attitude error (rad, body axes): rotation vector of ``q_c(t)^-1 (x) q``."""
+    """True attitude error: rotation vector of ``q_c(t)^-1 (x) q``.
+
+    Parameters
+    ----------
+    q_true : casadi expression
+        Attitude quaternion of the body.
+    t : float or casadi expression
+        Time, s.
+    slew : EigenaxisSlew
+        The commanded slew.
+
+    Returns
+    -------
+    casadi expression
+        Error rotation vector, body axes, rad.
+    """
     dq = quat.multiply(quat.conjugate(slew.attitude(slew.profile.angle(t))), q_true)
     return quat.rotation_vector(dq)

@@ -67,10 +67,32 @@ OUTPUTS = ("pedestal_rot", "pedestal_translation", "elongation")
 
 @dataclass(frozen=True)
 class SlewingBodies:
-    """Numeric parameters (SI): masses (kg), principal inertias (kg*m^2, body axes),
-    geometry (m; ``R11``, ``R120``, ``RE20`` in orbiter/pedestal axes, ``r1`` pedestal
-    axes, ``r2`` body-3 axes), per-isolator stiffness ``K`` (N/m) and damping ``D``
-    (N*s/m) along the orbiter axes, isolator offsets from the centre of elasticity (m)."""
+    """Numeric parameters of the three-body slewing model (SI).
+
+    Attributes
+    ----------
+    m1, m2, m3 : float
+        Masses of orbiter, pedestal and inner gimbal + telescope, kg.
+    J1, J2, J3 : tuple of float
+        Principal inertias, body axes, kg*m^2.
+    R11 : tuple of float
+        Crew force point from the orbiter CM, orbiter axes, m.
+    R120 : tuple of float
+        Pedestal CM from the orbiter CM, orbiter/pedestal axes, m.
+    RE20 : tuple of float
+        Centre of elasticity from the pedestal CM (the isolators sit at
+        ``RE20 + a_k``), orbiter/pedestal axes, m.
+    r1 : tuple of float
+        Hinge from the pedestal CM, pedestal axes, m.
+    r2 : tuple of float
+        Body-3 CM from the hinge, body-3 axes, m.
+    K : tuple of float
+        Per-isolator stiffness along the orbiter axes, N/m.
+    D : tuple of float
+        Per-isolator damping along the orbiter axes, N*s/m.
+    offsets : tuple of tuple of float
+        Isolator offsets from the centre of elasticity, m.
+    """
 
     m1: float
     m2: float
@@ -89,7 +111,25 @@ class SlewingBodies:
 
     @classmethod
     def from_params(cls, p: ParamSet, telescope: str = "baseline") -> SlewingBodies:
-        """The bodies of ``iog_slewing.toml`` with the baseline or the slewing telescope."""
+        """The bodies of ``iog_slewing.toml`` with the baseline or the slewing telescope.
+
+        Parameters
+        ----------
+        p : ParamSet
+            The slewing parameter set.
+        telescope : {"baseline", "slewing"}, optional
+            Which telescope to mount as body 3.
+
+        Returns
+        -------
+        SlewingBodies
+            The numeric parameters (SI).
+
+        Raises
+        ------
+        ValueError
+            If ``telescope`` is unknown.
+        """
         if telescope not in TELESCOPES:
             raise ValueError(f"telescope must be one of {TELESCOPES}, got '{telescope}'")
         pre = "mass" if telescope == "baseline" else "slewing_telescope"
@@ -103,26 +143,67 @@ class SlewingBodies:
                    tuple(map(tuple, _isolator_offsets(*p["suspension_12.offsets"]))))
 
     def with_body3(self, m3: float, J3, r2) -> SlewingBodies:
-        """A copy with another inner-gimbal + telescope body (kg, kg*m^2, m)."""
+        """A copy with another inner-gimbal + telescope body.
+
+        Parameters
+        ----------
+        m3 : float
+            Mass, kg.
+        J3 : sequence of float
+            Principal inertias, kg*m^2.
+        r2 : sequence of float
+            Geometry vector in body-3 axes, m.
+
+        Returns
+        -------
+        SlewingBodies
+            The modified copy.
+        """
         return dataclasses.replace(self, m3=float(m3), J3=tuple(map(float, J3)),
                                    r2=tuple(map(float, r2)))
 
     def undamped(self) -> SlewingBodies:
+        """A copy with zero isolator damping.
+
+        Returns
+        -------
+        SlewingBodies
+            The copy with ``D = (0, 0, 0)`` N*s/m.
+        """
         return dataclasses.replace(self, D=(0.0, 0.0, 0.0))
 
     @property
     def total_mass(self) -> float:
+        """Sum of the three masses, kg."""
         return self.m1 + self.m2 + self.m3
 
 
 class SlewingModel:
     """The symbolic model: ``f(x, u) -> x'`` and the quantities derived from the state.
 
-    Attributes: the symbols ``x`` (27 states, :data:`STATES`) and ``u`` (9 inputs,
-    :data:`INPUTS`) and casadi Functions ``f`` (state derivative), ``jacobians``
-    (``df/dx``, ``df/du``), ``energy`` (J, kinetic + isolator potential), ``momentum``
-    (N*m*s, inertial angular momentum about the system CM) and ``outputs`` (named
-    outputs :data:`OUTPUTS`).
+    Parameters
+    ----------
+    bodies : SlewingBodies
+        Numeric parameters (SI).
+
+    Attributes
+    ----------
+    bodies : SlewingBodies
+        The parameters.
+    x : casadi.SX
+        The 27 states, :data:`STATES`.
+    u : casadi.SX
+        The 9 inputs, :data:`INPUTS`.
+    f : casadi.Function
+        State derivative ``f(x, u)``.
+    jacobians : casadi.Function
+        ``df/dx`` and ``df/du``.
+    energy : casadi.Function
+        Kinetic + isolator potential energy, J.
+    momentum : casadi.Function
+        Inertial angular momentum about the system CM, N*m*s.
+    outputs : casadi.Function
+        The named outputs :data:`OUTPUTS`.
     """
 
     def __init__(self, bodies: SlewingBodies):
@@ -152,7 +233,13 @@ class SlewingModel:
         self.x, self.u = x, u
 
     def reference_positions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Body CM positions at the reference pose (all attitudes identity), CM frame (m)."""
+        """Body CM positions at the reference pose (all attitudes identity), CM frame.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            Positions of bodies 1, 2 and 3, m.
+        """
         b = self.bodies
         c2 = np.array(b.R120)
         c3 = c2 + np.array(b.r1) + np.array(b.r2)
@@ -215,17 +302,49 @@ class SlewingModel:
     # ------------------------------------------------------------------ states
     def state(self, q1=(1, 0, 0, 0), p2=(0, 0, 0), q2=(1, 0, 0, 0), q3=(1, 0, 0, 0),
               w1=(0, 0, 0), v2=(0, 0, 0), w2=(0, 0, 0), w3=(0, 0, 0)) -> np.ndarray:
-        """A state vector from its parts (quaternions, m, rad/s, m/s); default: reference."""
+        """A state vector from its parts; default: the reference pose at rest.
+
+        Parameters
+        ----------
+        q1 : sequence of float, optional
+            Orbiter attitude quaternion.
+        p2 : sequence of float, optional
+            Pedestal CM translation relative to the reference, m.
+        q2 : sequence of float, optional
+            Pedestal attitude quaternion.
+        q3 : sequence of float, optional
+            Body-3 attitude quaternion.
+        w1 : sequence of float, optional
+            Orbiter inertial rate, body axes, rad/s.
+        v2 : sequence of float, optional
+            Pedestal CM velocity, m/s.
+        w2 : sequence of float, optional
+            Pedestal inertial rate, body axes, rad/s.
+        w3 : sequence of float, optional
+            Body-3 inertial rate, body axes, rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            The 27 states in the order of :data:`STATES`.
+        """
         return np.concatenate([np.asarray(v, dtype=float).ravel()
                                for v in (q1, p2, q2, q3, w1, v2, w2, w3)])
 
     def linearization(self) -> tuple[np.ndarray, np.ndarray]:
         """``(A, B)`` at the reference equilibrium in the linear plant's states.
 
-        States ``[orbiter_r*, pedestal_*, pedestal_r*, telescope_r*]`` then their
-        rates (:func:`plants.slewing_linear.build_slewing_linear`), the rotations in
-        the Gibbs chart of :func:`plants.quaternion.from_gibbs` (the rotation
-        vector to first order); inputs :data:`INPUTS`.
+        States ``[orbiter_r*, pedestal_*, pedestal_r*, telescope_r*]`` then their rates
+        (:func:`plants.slewing_linear.build_slewing_linear`), the rotations in the Gibbs
+        chart of :func:`design.quaternion.from_gibbs` (the rotation vector to first
+        order); inputs :data:`INPUTS`.
+
+        Returns
+        -------
+        A : numpy.ndarray
+            State matrix, 1/s.
+        B : numpy.ndarray
+            Input matrix (per N and N*m).
         """
         g = ca.SX.sym("g", 12)
         s = ca.SX.sym("s", 12)
@@ -242,14 +361,33 @@ class SlewingModel:
 
 def integrate(x, t, xdot, x0, t_grid, rtol: float = 1e-8, atol: float = 1e-10,
               max_step: float = 0.05) -> np.ndarray:
-    """Integrate ``x' = xdot(x, t)`` with CVODES (BDF, AD Jacobian, dense LU); ``x``,
-    ``t`` are the casadi symbols of ``xdot``. Returns the states at ``t_grid`` (s),
-    shape ``(len(t_grid), n)``, the first row ``x0``.
+    """Integrate ``x' = xdot(x, t)`` with CVODES (BDF, AD Jacobian, dense LU).
 
-    ``max_step`` (s) caps the step. A closed 2 Hz slew loop needs steps of about
-    50 ms at these tolerances; uncapped, CVODES keeps trying longer steps on the quiet
-    stretches of a slew and rejecting them (thousands of error-test failures, 10-20
-    times the run time).
+    A closed 2 Hz slew loop needs steps of about 50 ms at these tolerances;
+    uncapped, CVODES keeps trying longer steps on the quiet stretches of a slew and
+    rejecting them (thousands of error-test failures, 10-20 times the run time).
+
+    Parameters
+    ----------
+    x : casadi.SX
+        State symbol of ``xdot``.
+    t : casadi.SX
+        Time symbol of ``xdot``, s.
+    xdot : casadi.SX
+        State derivative expression.
+    x0 : array_like
+        Initial state at ``t_grid[0]``.
+    t_grid : array_like
+        Output times, s.
+    rtol, atol : float, optional
+        CVODES relative and absolute tolerances.
+    max_step : float, optional
+        Step cap, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        States at ``t_grid``, shape ``(len(t_grid), n)``, the first row ``x0``.
     """
     grid = np.asarray(t_grid, dtype=float)
     sim = ca.integrator("slew_sim", "cvodes", {"x": x, "t": t, "ode": xdot}, grid[0], grid[1:],

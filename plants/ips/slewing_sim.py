@@ -45,14 +45,37 @@ SMALL_ANGLE_TOLERANCE = 0.10
 
 @dataclass(frozen=True)
 class Trajectory:
-    """States ``x`` (N, 45) at times ``t`` (N,) s of one closed-loop run."""
+    """States of one closed-loop run.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Times (N,), s.
+    x : numpy.ndarray
+        Plant and controller states (N, 45).
+    """
 
     t: np.ndarray
     x: np.ndarray
 
 
 def closed_loop(model: SlewingModel, controller: SlewController, slew: EigenaxisSlew):
-    """``(x, t, xdot)`` casadi symbols and expression of plant + controller."""
+    """``(x, t, xdot)`` casadi symbols and expression of plant + controller.
+
+    Parameters
+    ----------
+    model : SlewingModel
+        The symbolic plant.
+    controller : SlewController
+        The slew law.
+    slew : EigenaxisSlew
+        The commanded slew.
+
+    Returns
+    -------
+    tuple
+        State symbol (45), time symbol (s) and the state derivative.
+    """
     xc = ca.SX.sym("xc", len(STATE_NAMES))
     t = ca.SX.sym("t")
     xp = model.x
@@ -62,9 +85,29 @@ def closed_loop(model: SlewingModel, controller: SlewController, slew: Eigenaxis
 
 
 def quasi_static_plant(model: SlewingModel, q3, w3, alpha3) -> tuple[np.ndarray, np.ndarray]:
-    """Plant state and hinge torque (N*m) for body 3 at attitude ``q3``, rate ``w3``
-    (rad/s) and acceleration ``alpha3`` (rad/s^2, body axes), pedestal at rest in
-    quasi-static equilibrium relative to the orbiter, zero total angular momentum."""
+    """Plant state and hinge torque for body 3 in a given motion, the rest quasi-static.
+
+    The pedestal is at rest in quasi-static equilibrium relative to the orbiter,
+    with zero total angular momentum.
+
+    Parameters
+    ----------
+    model : SlewingModel
+        The symbolic plant.
+    q3 : array_like
+        Body-3 attitude quaternion.
+    w3 : array_like
+        Body-3 rate, body axes, rad/s.
+    alpha3 : array_like
+        Body-3 acceleration, body axes, rad/s^2.
+
+    Returns
+    -------
+    state : numpy.ndarray
+        The plant state (27,).
+    torque : numpy.ndarray
+        Hinge torque, N*m.
+    """
     z = ca.SX.sym("z", 12)
     q2 = quat.from_gibbs(z[3:6])
     w = z[6:9]
@@ -83,7 +126,24 @@ def quasi_static_plant(model: SlewingModel, q3, w3, alpha3) -> tuple[np.ndarray,
 
 def initial_state(model: SlewingModel, controller: SlewController, slew: EigenaxisSlew,
                   t0: float) -> np.ndarray:
-    """Closed-loop state at ``t0`` (s): the proper initialisation described above."""
+    """Closed-loop state at ``t0``: the proper initialisation described above.
+
+    Parameters
+    ----------
+    model : SlewingModel
+        The symbolic plant.
+    controller : SlewController
+        The slew law.
+    slew : EigenaxisSlew
+        The commanded slew.
+    t0 : float
+        Start time, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        Plant and controller state (45,).
+    """
     pr = slew.profile
     q3 = np.array(slew.attitude(pr.angle(t0))).ravel()
     axis = np.asarray(slew.axis, dtype=float)
@@ -94,8 +154,30 @@ def initial_state(model: SlewingModel, controller: SlewController, slew: Eigenax
 def simulate(model: SlewingModel, controller: SlewController, slew: EigenaxisSlew,
              t0: float, t1: float, dt: float, rtol: float = 1e-8, atol: float = 1e-10,
              max_step: float = 0.05) -> Trajectory:
-    """Run from the proper initialisation at ``t0`` to ``t1`` (s), output every ``dt``
-    (s); CVODES tolerances and step cap as :func:`plants.slewing_nonlinear.integrate`."""
+    """Run from the proper initialisation at ``t0`` to ``t1``, output every ``dt``.
+
+    Parameters
+    ----------
+    model : SlewingModel
+        The symbolic plant.
+    controller : SlewController
+        The slew law.
+    slew : EigenaxisSlew
+        The commanded slew.
+    t0, t1 : float
+        Start and end times, s.
+    dt : float
+        Output step, s.
+    rtol, atol : float, optional
+        CVODES tolerances (:func:`plants.ips.slewing_nonlinear.integrate`).
+    max_step : float, optional
+        CVODES step cap, s.
+
+    Returns
+    -------
+    Trajectory
+        Times (s) and states.
+    """
     x, t, xdot = closed_loop(model, controller, slew)
     grid = np.linspace(t0, t1, int(round((t1 - t0) / dt)) + 1)
     x0 = initial_state(model, controller, slew, t0)
@@ -103,14 +185,35 @@ def simulate(model: SlewingModel, controller: SlewController, slew: EigenaxisSle
 
 
 def small_angle_error(angle_rad: float) -> float:
-    """Relative error of ``I + theta~`` for a rotation of ``angle_rad``:
-    ``|exp(i a) - 1 - i a| / a`` (about ``a/2``)."""
+    """Relative error of ``I + theta~`` for a rotation of ``angle_rad``.
+
+    Parameters
+    ----------
+    angle_rad : float
+        Rotation angle ``a``, rad.
+
+    Returns
+    -------
+    float
+        ``|exp(i a) - 1 - i a| / a`` (about ``a/2``; 0 at ``a = 0``), dimensionless.
+    """
     a = float(angle_rad)
     return float(abs(np.exp(1j * a) - 1 - 1j * a) / a) if a > 0 else 0.0
 
 
 def small_angle_limit_rad(tolerance: float = SMALL_ANGLE_TOLERANCE) -> float:
-    """The rotation (rad) at which :func:`small_angle_error` reaches ``tolerance``."""
+    """The rotation at which :func:`small_angle_error` reaches ``tolerance``.
+
+    Parameters
+    ----------
+    tolerance : float, optional
+        Relative error allowed (dimensionless).
+
+    Returns
+    -------
+    float
+        The rotation, rad.
+    """
     import scipy.optimize
 
     return float(scipy.optimize.brentq(lambda a: small_angle_error(a) - tolerance, 1e-6, 2.0,
@@ -119,10 +222,27 @@ def small_angle_limit_rad(tolerance: float = SMALL_ANGLE_TOLERANCE) -> float:
 
 def slew_series(model: SlewingModel, slew: EigenaxisSlew,
                 traj: Trajectory) -> dict[str, np.ndarray]:
-    """Time histories of a run: pedestal rotation relative to the orbiter (rad, orbiter
-    axes, N x 3), pedestal CM translation relative to the orbiter (m, N x 3), isolator
-    elongations (m, N x 4 x 3), hinge torque (N*m, body-3 axes, N x 3) and the
-    tracking error of body 3 (arcsec, body axes, N x 3; x and y are the line of sight)."""
+    """Time histories of a run.
+
+    Parameters
+    ----------
+    model : SlewingModel
+        The symbolic plant.
+    slew : EigenaxisSlew
+        The commanded slew.
+    traj : Trajectory
+        The run.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        The model outputs, including ``pedestal_rot`` (pedestal rotation relative to
+        the orbiter, rad, orbiter axes, N x 3) and ``pedestal_translation`` (pedestal
+        CM relative to the orbiter, m, N x 3), with ``elongation`` (isolator
+        elongations, m, N x 4 x 3), ``torque`` (hinge torque, N*m, body-3 axes, N x 3)
+        and ``tracking`` (tracking error of body 3, arcsec, body axes, N x 3; x and y
+        are the line of sight).
+    """
     n = len(traj.t)
     y = {k: np.array(v).T for k, v in model.outputs.map(n)(x=traj.x[:, :N_PLANT].T).items()}
     q, tt = ca.SX.sym("q", 4), ca.SX.sym("t")
@@ -135,10 +255,21 @@ def slew_series(model: SlewingModel, slew: EigenaxisSlew,
 def slew_metrics(series: dict[str, np.ndarray]) -> dict[str, float]:
     """Table 5-2 quantities: maxima over a run of :func:`slew_series`.
 
-    Pedestal rotation (rad; per orbiter axis and the rotation angle), pedestal
-    translation (m), isolator elongation (m, largest of the four, vector length),
-    hinge torque (N*m, vector length), tracking error (arcsec: full attitude error and
-    its line-of-sight part), and the small-angle error of the largest pedestal rotation.
+    Parameters
+    ----------
+    series : dict of str to numpy.ndarray
+        Output of :func:`slew_series`.
+
+    Returns
+    -------
+    dict of str to float
+        Pedestal rotation (``pedestal_rot_x/y/z_rad`` and ``pedestal_rot_rad``, the
+        rotation angle; rad), pedestal translation (``pedestal_translation_m``, m),
+        isolator elongation (``elongation_m``, largest of the four, vector length, m),
+        hinge torque (``torque_Nm``, vector length, N*m), tracking error (``tracking_arcsec``, full
+        attitude error, and ``tracking_los_arcsec``, its line-of-sight part; arcsec),
+        and the small-angle error of the largest pedestal rotation
+        (``small_angle_error``, ``small_angle_valid``).
     """
     rot = series["pedestal_rot"]
     angle = float(np.linalg.norm(rot, axis=1).max())

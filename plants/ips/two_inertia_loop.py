@@ -53,13 +53,28 @@ def _in_s(coeffs) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TwoInertiaLoop:
-    """Rate + position + integral loop on a two-inertia plant (``plants.two_inertia``).
+    """Rate + position + integral loop on a two-inertia plant (``plants.ips.two_inertia``).
 
-    Torque on body 1; the gyro on body ``sensor_body`` (1: co-located, 2: far
-    body). ``J1``, ``J2`` in kg*m^2; at stiffness factor ``p`` the interface has
-    ``K = p K_ref`` (N*m/rad) and ``D = sqrt(p) D_ref`` (N*m*s/rad).
-    ``lags`` are SISO ``(A, B, C, D)`` blocks in series with the control law
-    (gyro, actuator, filters), e.g. :meth:`design.loops.SecondOrderLag.ss`.
+    Torque on body 1; at stiffness factor ``p`` the interface has ``K = p K_ref``
+    and ``D = sqrt(p) D_ref``.
+
+    Attributes
+    ----------
+    J1 : float
+        Inertia of body 1 (actuated), kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K_ref : float
+        Reference interface stiffness, N*m/rad.
+    D_ref : float
+        Reference interface damping, N*m*s/rad.
+    gains : PIDGains
+        Rate, position and integral gains (SI).
+    sensor_body : {1, 2}, optional
+        Body carrying the gyro (1: co-located, 2: far body).
+    lags : tuple, optional
+        SISO ``(A, B, C, D)`` blocks in series with the control law (gyro, actuator,
+        filters), e.g. :meth:`design.loops.SecondOrderLag.ss`.
     """
 
     J1: float
@@ -73,11 +88,21 @@ class TwoInertiaLoop:
     def characteristic(self) -> np.ndarray:
         """Closed-loop characteristic polynomial ``c[i, j]``: coefficient of s^i w^j, p = w^2.
 
-        ``den_G den_C prod(den_lag) + num_G num_C prod(num_lag)`` with the plant
-        rate transfer (seed eqs 7, 8) and the law ``(K_R s^2 + K_P s + K_I)/s^2``,
-        divided by the power of s common to every stiffness (a law without
-        integral gain leaves one more free state); its roots are the closed-loop
-        eigenvalues other than the :attr:`n_free` ones at the origin.
+        ``den_G den_C prod(den_lag) + num_G num_C prod(num_lag)`` with the plant rate
+        transfer (seed eqs 7, 8) and the law ``(K_R s^2 + K_P s + K_I)/s^2``, divided by
+        the power of s common to every stiffness (a law without integral gain leaves one
+        more free state); its roots are the closed-loop eigenvalues (1/s) other than the
+        :attr:`n_free` ones at the origin.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``c[i, j]``, SI coefficients.
+
+        Raises
+        ------
+        ValueError
+            If ``sensor_body`` is not 1 or 2.
         """
         if self.sensor_body not in (1, 2):
             raise ValueError(f"sensor_body must be 1 or 2, got {self.sensor_body}")
@@ -103,12 +128,24 @@ class TwoInertiaLoop:
         return two_inertia_model(self.J1, self.J2, self.K_ref, self.D_ref)
 
     def pointing_loop(self) -> PointingLoop:
-        """The loop as a :class:`design.loops.PointingLoop` (lags as series filters)."""
+        """The loop as a :class:`design.loops.PointingLoop` (lags as series filters).
+
+        Returns
+        -------
+        PointingLoop
+            One channel from ``omega_<sensor_body>`` (rad/s) to ``torque_1`` (N*m).
+        """
         return PointingLoop((LoopChannel(f"omega_{self.sensor_body}", "torque_1", self.gains,
                                          filters=tuple(self.lags)),))
 
     def family(self) -> StiffnessFamily:
-        """State-space stiffness family of the same loop (eigenvalue route, for comparison)."""
+        """State-space stiffness family of the same loop (eigenvalue route, for comparison).
+
+        Returns
+        -------
+        StiffnessFamily
+            Closed-loop state matrices (1/s) against the stiffness factor.
+        """
         loop = self.pointing_loop()
         return family_from_model(self.model(), TERM,
                                  lambda m: closed_loop_matrices(m.to_statespace(), loop)[0],
@@ -116,7 +153,18 @@ class TwoInertiaLoop:
 
 
 def hurwitz_matrix(coeffs: Sequence[float]) -> np.ndarray:
-    """Hurwitz matrix of ``a0 s^n + a1 s^(n-1) + ... + an`` (``H[i, j] = a[2j - i + 1]``)."""
+    """Hurwitz matrix of ``a0 s^n + a1 s^(n-1) + ... + an`` (``H[i, j] = a[2j - i + 1]``).
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        ``a0 .. an``, highest power first.
+
+    Returns
+    -------
+    numpy.ndarray
+        n x n Hurwitz matrix.
+    """
     a = np.asarray(coeffs, dtype=float)
     n = a.size - 1
     H = np.zeros((n, n))
@@ -131,10 +179,20 @@ def hurwitz_matrix(coeffs: Sequence[float]) -> np.ndarray:
 def hurwitz_boundary(coeffs: Sequence[float]) -> float:
     """Sign-carrying boundary function ``Delta_(n-1) * a_n`` of the normalised polynomial.
 
-    Zero where a root crosses the imaginary axis (``Delta_(n-1) = 0`` for a
-    pair at ``±jω``, ``a_n = 0`` for a real root at the origin). The
-    polynomial is first scaled to ``s = ω0 σ`` with ``ω0 = |a_n/a_0|^(1/n)``
-    and made monic, which multiplies the value by a positive factor only.
+    Zero where a root crosses the imaginary axis (``Delta_(n-1) = 0`` for a pair at
+    ``±jω``, ``a_n = 0`` for a real root at the origin). The polynomial is first
+    scaled to ``s = ω0 σ`` with ``ω0 = |a_n/a_0|^(1/n)`` and made monic, which
+    multiplies the value by a positive factor only.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        Polynomial coefficients, highest power first.
+
+    Returns
+    -------
+    float
+        The boundary function (dimensionless after the scaling).
     """
     a = np.asarray(coeffs, dtype=float)
     n = a.size - 1
@@ -145,7 +203,20 @@ def hurwitz_boundary(coeffs: Sequence[float]) -> float:
 
 @dataclass(frozen=True)
 class RouthBoundary:
-    """Neutral factor from the Routh-Hurwitz conditions; boundaries sorted, Hurwitz between."""
+    """Neutral factor from the Routh-Hurwitz conditions.
+
+    Attributes
+    ----------
+    factor : float
+        Smallest stiffness factor above which the loop stays Hurwitz (dimensionless);
+        ``p_lo`` when the range is all Hurwitz, inf when ``p_hi`` is not.
+    boundaries : tuple of float
+        Stiffness factors where a root crosses the imaginary axis, sorted.
+    hurwitz : tuple of bool
+        Whether each interval between consecutive boundaries is Hurwitz.
+    seconds : float
+        Computation time, s.
+    """
 
     factor: float
     boundaries: tuple[float, ...]
@@ -167,12 +238,27 @@ def routh_neutral_factor(loop: TwoInertiaLoop, p_lo: float, p_hi: float, *,
                          decay: float = 0.0, n_grid: int = 200) -> RouthBoundary:
     """Smallest p in ``[p_lo, p_hi]`` above which every closed-loop root has ``Re s < -decay``.
 
-    The characteristic polynomial, shifted by ``decay`` (1/s), is tested with
-    the Routh-Hurwitz conditions: zeros of :func:`hurwitz_boundary` in
-    ``w = sqrt(p)`` are bracketed on a geometric grid and refined by Brent's
-    method (1e-15 relative); each interval between them is classified with the
-    exact Routh array (:func:`design.routh.routh_array`). ``factor`` is
-    ``p_lo`` when the range is all Hurwitz and inf when ``p_hi`` is not.
+    The characteristic polynomial, shifted by ``decay``, is tested with the
+    Routh-Hurwitz conditions: zeros of :func:`hurwitz_boundary` in ``w = sqrt(p)``
+    are bracketed on a geometric grid and refined by Brent's method (1e-15
+    relative); each interval between them is classified with the exact Routh array
+    (:func:`design.routh.routh_array`).
+
+    Parameters
+    ----------
+    loop : TwoInertiaLoop
+        The loop.
+    p_lo, p_hi : float
+        Range of the stiffness factor (dimensionless).
+    decay : float, optional
+        Required decay rate, 1/s.
+    n_grid : int, optional
+        Number of points of the geometric grid.
+
+    Returns
+    -------
+    RouthBoundary
+        The neutral factor, the boundaries and the Hurwitz intervals.
     """
     start = time.perf_counter()
     c = _shift_s(loop.characteristic(), decay)
@@ -199,15 +285,14 @@ def routh_neutral_factor(loop: TwoInertiaLoop, p_lo: float, p_hi: float, *,
 
 def pd_noncolocated_neutral_stiffness(J1: float, J2: float, K_R: float, K_P: float,
                                       damping_ratio: float) -> float:
-    """Closed-form neutral stiffness (N*m/rad) of a PD rate loop with the sensor on body 2.
+    """Closed-form neutral stiffness of a PD rate loop with the sensor on body 2.
 
-    Ideal sensor and actuator, torque on body 1 (inertias in kg*m^2, ``K_R`` in
-    N*m*s/rad, ``K_P`` in N*m/rad). The interface keeps the damping ratio
-    ``zeta`` of its cantilever mode, ``D = c sqrt(K)`` with ``c = 2 zeta
-    sqrt(J2)`` (the seed's ``d = 2 zeta J (2 pi f)``). Seed eq 8 closed by
-    ``K_R + K_P/s`` gives the quartic ``a4 s^4 + ... + a0`` with ``a4 = J1 J2``,
-    ``a3 = S D``, ``a2 = S K + K_R D``, ``a1 = K_R K + K_P D``, ``a0 = K_P K``
-    (``S = J1 + J2``), all positive, so it is Hurwitz iff
+    Ideal sensor and actuator, torque on body 1. The interface keeps the damping
+    ratio ``zeta`` of its cantilever mode, ``D = c sqrt(K)`` with
+    ``c = 2 zeta sqrt(J2)`` (the seed's ``d = 2 zeta J (2 pi f)``). Seed eq 8
+    closed by ``K_R + K_P/s`` gives the quartic ``a4 s^4 + ... + a0`` with
+    ``a4 = J1 J2``, ``a3 = S D``, ``a2 = S K + K_R D``, ``a1 = K_R K + K_P D``,
+    ``a0 = K_P K`` (``S = J1 + J2``), all positive, so it is Hurwitz iff
     ``a3 a2 a1 - a3^2 a0 - a4 a1^2 > 0``. With ``w = sqrt(K)`` this is, after
     dividing by ``w^2``, the cubic
 
@@ -216,6 +301,29 @@ def pd_noncolocated_neutral_stiffness(J1: float, J2: float, K_R: float, K_P: flo
 
     negative at ``w = 0`` and positive for large ``w``: the neutral stiffness is
     the square of its largest real root.
+
+    Parameters
+    ----------
+    J1 : float
+        Inertia of body 1, kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K_R : float
+        Rate gain, N*m*s/rad.
+    K_P : float
+        Position gain, N*m/rad.
+    damping_ratio : float
+        Damping ratio ``zeta`` of the cantilever mode (dimensionless).
+
+    Returns
+    -------
+    float
+        Neutral stiffness, N*m/rad.
+
+    Raises
+    ------
+    ValueError
+        If an inertia, gain or the damping ratio is not positive.
     """
     if not (J1 > 0 and J2 > 0 and K_R > 0 and K_P > 0 and damping_ratio > 0):
         raise ValueError("need positive inertias, gains and damping ratio")
