@@ -102,16 +102,39 @@ LEVELING_SCHEMA: dict[str, dict[str, Spec]] = {"leveling": {
 
 def load_leveling_params(path: str | Path | None = None,
                          overrides: dict[str, str] | None = None) -> ParamSet:
-    """Validated ``leveling`` parameters (default: ``plants/params/leveling.toml``)."""
+    """Validated ``leveling`` parameters.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        Parameter file (default: ``plants/params/leveling.toml``).
+    overrides : dict of str to str, optional
+        Overrides as value strings with units.
+
+    Returns
+    -------
+    ParamSet
+        The validated set (SI).
+    """
     p = load_params(path or PARAMS_FILE, LEVELING_SCHEMA)
     return p.with_overrides(overrides) if overrides else p
 
 
 def derived_inertias(p: ParamSet) -> dict[str, float]:
-    """Gondola and capsule inertias about their CMs (kg*m^2) by the seed's formulas (L1521-1525).
+    """Gondola and capsule inertias about their CMs by the seed's formulas (L1521-1525).
 
     ``I_g = m_g (h + r)²/12 + m_g R_gon²/4`` and ``I_c = m_c h_cap²/12 + m_c R_cap²/4``
     (the OCR drops the square on ``R_cap``).
+
+    Parameters
+    ----------
+    p : ParamSet
+        A ``leveling`` parameter set.
+
+    Returns
+    -------
+    dict of str to float
+        ``gondola`` and ``capsule`` inertias, kg*m^2.
     """
     m_g, m_c = p["gondola.mass"], p["capsule.mass"]
     height = p["gondola.cm_to_shroud_joint"] + p["gondola.cm_to_capsule_joint"]
@@ -121,7 +144,45 @@ def derived_inertias(p: ParamSet) -> dict[str, float]:
 
 @dataclass(frozen=True)
 class Pendulum:
-    """SI values of the chain (kg, m, kg*m^2, s); see the parameter file for sources."""
+    """SI values of the chain; see the parameter file for sources.
+
+    Attributes
+    ----------
+    balloon_radius : float
+        Balloon radius R (the shroud hangs from its bottom), m.
+    balloon_mass : float
+        Balloon mass including He, kg.
+    added_mass : float
+        Virtual air mass on the balloon's horizontal translation, kg.
+    balloon_inertia : float
+        Balloon inertia about its centre, kg*m^2.
+    shroud_length : float
+        Shroud length, m.
+    shroud_mass : float
+        Shroud mass, kg.
+    shroud_inertia : float
+        Shroud inertia about its CM, kg*m^2.
+    gondola_mass : float
+        Gondola mass, kg.
+    r : float
+        Gondola CM to the shroud joint, m.
+    h : float
+        Gondola CM to the capsule joint, m.
+    gondola_inertia : float
+        Gondola inertia about its CM, kg*m^2.
+    capsule_mass : float
+        Capsule mass, kg.
+    d : float
+        Capsule CM to the joint, m.
+    capsule_inertia : float
+        Capsule inertia about its CM, kg*m^2.
+    carriage_mass : float
+        Moving mass of the translator carriage, kg.
+    buoyancy_period : float
+        Period of the vertical buoyancy oscillation, s.
+    modal_damping : float
+        Assumed modal damping ratio of the passive pendulum (dimensionless).
+    """
 
     balloon_radius: float
     balloon_mass: float
@@ -143,6 +204,18 @@ class Pendulum:
 
     @classmethod
     def from_params(cls, p: ParamSet) -> Pendulum:
+        """The chain of a ``leveling`` parameter set, inertias by :func:`derived_inertias`.
+
+        Parameters
+        ----------
+        p : ParamSet
+            A ``leveling`` parameter set.
+
+        Returns
+        -------
+        Pendulum
+            The SI values.
+        """
         inertia = derived_inertias(p)
         return cls(
             balloon_radius=p["balloon.radius"], balloon_mass=p["balloon.mass"],
@@ -156,7 +229,20 @@ class Pendulum:
             buoyancy_period=p["buoyancy.period"], modal_damping=p["damping.modal_ratio"])
 
     def scaled(self, mass: float = 1.0, inertia: float = 1.0) -> Pendulum:
-        """Gondola and capsule masses times ``mass`` and their inertias times ``inertia``."""
+        """Gondola and capsule masses times ``mass`` and their inertias times ``inertia``.
+
+        Parameters
+        ----------
+        mass : float, optional
+            Mass factor (dimensionless).
+        inertia : float, optional
+            Inertia factor (dimensionless).
+
+        Returns
+        -------
+        Pendulum
+            The scaled copy.
+        """
         return replace(self, gondola_mass=self.gondola_mass * mass,
                        capsule_mass=self.capsule_mass * mass,
                        gondola_inertia=self.gondola_inertia * inertia,
@@ -229,7 +315,18 @@ def _modal_damping(M: np.ndarray, K: np.ndarray, passive: list[int], ratio: floa
 
 
 def joint_lever(pend: Pendulum) -> np.ndarray:
-    """Horizontal position of the capsule-gondola joint per coordinate of :data:`COORDS` (m)."""
+    """Horizontal position of the capsule-gondola joint per coordinate of :data:`COORDS`.
+
+    Parameters
+    ----------
+    pend : Pendulum
+        The chain.
+
+    Returns
+    -------
+    numpy.ndarray
+        m per unit of each coordinate (m/rad for angles, m/m for translations).
+    """
     v = np.zeros(7)
     v[[_X, _TB, _TS, _TG, _U]] = [1.0, pend.balloon_radius, pend.shroud_length,
                                   pend.r + pend.h, 1.0]
@@ -273,12 +370,26 @@ def build_leveling(pend: Pendulum, joint: str = "torque", drag_damping: float = 
                    vertical: bool = True) -> SecondOrderModel:
     """The linearised pendulum for one joint variant (see the module docstring).
 
-    ``drag_damping`` is the linearised balloon drag ``c_w`` (N*s/m): the force
-    ``c_w (wind_speed - balloon_x')`` acts on the balloon centre. Stiffness
-    terms ``gravity`` and ``buoyancy``; damping terms ``drag`` and ``structure``
-    (modal damping ``pend.modal_damping`` of the pendulum modes with the slider
-    locked). ``vertical=False`` leaves out ``balloon_y``, which is decoupled from
-    the rest at first order.
+    Stiffness terms ``gravity`` and ``buoyancy``; damping terms ``drag`` and
+    ``structure`` (modal damping ``pend.modal_damping`` of the pendulum modes with
+    the slider locked).
+
+    Parameters
+    ----------
+    pend : Pendulum
+        The chain.
+    joint : {"torque", "pinned_slider", "clamped_slider"}, optional
+        Joint variant.
+    drag_damping : float, optional
+        Linearised balloon drag ``c_w``, N*s/m: the force
+        ``c_w (wind_speed - balloon_x')`` acts on the balloon centre.
+    vertical : bool, optional
+        False leaves out ``balloon_y``, which is decoupled from the rest at first order.
+
+    Returns
+    -------
+    SecondOrderModel
+        The model with the inputs and outputs of the module docstring.
     """
     T = _selection(joint, vertical)
     slider = joint != "torque"
@@ -318,10 +429,21 @@ def build_leveling(pend: Pendulum, joint: str = "torque", drag_damping: float = 
 
 
 def equivalent_drag_damping(half_rho_cd_area: float, relative_speed_amplitude: float) -> float:
-    """Describing-function damping (N*s/m) of the drag ``k |v| v`` for ``v = V sin(ωt)``.
+    """Describing-function damping of the drag ``k |v| v`` for ``v = V sin(ωt)``.
 
-    ``half_rho_cd_area`` is ``k = ρ C_d A / 2`` (kg/m) and ``V`` the relative
-    speed amplitude (m/s); the fundamental of ``k |v| v`` is ``(8 / 3π) k V · v``.
+    The fundamental of ``k |v| v`` is ``(8 / 3π) k V · v``.
+
+    Parameters
+    ----------
+    half_rho_cd_area : float
+        ``k = ρ C_d A / 2``, kg/m.
+    relative_speed_amplitude : float
+        Relative speed amplitude ``V``, m/s.
+
+    Returns
+    -------
+    float
+        Equivalent viscous damping, N*s/m.
     """
     return 8.0 / (3.0 * math.pi) * half_rho_cd_area * relative_speed_amplitude
 
@@ -330,8 +452,19 @@ def static_response(model: SecondOrderModel, coord: str) -> dict[str, float]:
     """Equilibrium of the other coordinates per unit of ``coord`` held fixed.
 
     Solves ``K_rr q_r = -K_rc`` on the coordinates that carry stiffness; the
-    balloon drift ``balloon_x`` has none and is left out. Units: rad or m per
-    unit of ``coord``.
+    balloon drift ``balloon_x`` has none and is left out.
+
+    Parameters
+    ----------
+    model : SecondOrderModel
+        A model from :func:`build_leveling`.
+    coord : str
+        The coordinate held fixed.
+
+    Returns
+    -------
+    dict of str to float
+        Each stiff coordinate's value per unit of ``coord`` (rad or m per unit).
     """
     c = model.coords.index(coord)
     K = model.K
@@ -343,11 +476,28 @@ def static_response(model: SecondOrderModel, coord: str) -> dict[str, float]:
 def prescribe(model: SecondOrderModel, coord: str, force_input: str) -> control.StateSpace:
     """``model`` with ``coord`` moved kinematically: its acceleration is an input.
 
-    States are ``[q_r, q_r', c, c']`` (``q_r`` the other coordinates, ``c`` =
-    ``coord``). Inputs are ``<coord>_accel`` (m/s^2 or rad/s^2) and every model
-    input except ``force_input``; outputs are the model's outputs plus
-    ``force_input``, the actuator force that produces the motion (its column of
-    ``F`` must act on ``coord`` alone).
+    Parameters
+    ----------
+    model : SecondOrderModel
+        A model from :func:`build_leveling`.
+    coord : str
+        The coordinate to prescribe.
+    force_input : str
+        The actuator input that produces the motion; its column of ``F`` must act on
+        ``coord`` alone.
+
+    Returns
+    -------
+    control.StateSpace
+        States ``[q_r, q_r', c, c']`` (``q_r`` the other coordinates, ``c`` = ``coord``).
+        Inputs ``<coord>_accel`` (m/s^2 or rad/s^2) and every model input except
+        ``force_input``; outputs the model's outputs plus ``force_input``, the actuator
+        force (N or N*m) that produces the motion.
+
+    Raises
+    ------
+    ValueError
+        If ``force_input`` acts on other coordinates too.
     """
     n = len(model.coords)
     c = model.coords.index(coord)
