@@ -52,10 +52,14 @@ def _check_positive(name: str, value: float) -> None:
 class SymmetricBody:
     """A rigid body with ``Ix = Iy`` (transverse) and ``Iz`` (spin axis), SI units.
 
-    Attributes:
-        transverse_inertia_kgm2: ``Ix = Iy`` about the centre of mass (kg m^2).
-        spin_inertia_kgm2: ``Iz`` (kg m^2); the triangle inequality needs ``Iz <= 2 Ix``.
-        mass_kg: mass (kg), used only for the velocity under a force.
+    Attributes
+    ----------
+    transverse_inertia_kgm2 : float
+        ``Ix = Iy`` about the centre of mass, kg*m^2.
+    spin_inertia_kgm2 : float
+        ``Iz``, kg*m^2; the triangle inequality needs ``Iz <= 2 Ix``.
+    mass_kg : float, optional
+        Mass, kg; used only for the velocity under a force.
     """
 
     transverse_inertia_kgm2: float
@@ -72,7 +76,27 @@ class SymmetricBody:
     @classmethod
     def from_shape(cls, lam: float, transverse_inertia_kgm2: float = 1.0,
                    mass_kg: float = 1.0) -> SymmetricBody:
-        """The body with shape ``lam = Iz/Ix - 1`` (``-1 < lam <= 1``) and the given ``Ix``."""
+        """The body with shape ``lam = Iz/Ix - 1`` and the given ``Ix``.
+
+        Parameters
+        ----------
+        lam : float
+            Shape ``Iz/Ix - 1`` (dimensionless, ``-1 < lam <= 1``).
+        transverse_inertia_kgm2 : float, optional
+            ``Ix``, kg*m^2.
+        mass_kg : float, optional
+            Mass, kg.
+
+        Returns
+        -------
+        SymmetricBody
+            The body.
+
+        Raises
+        ------
+        ValueError
+            If ``lam`` is outside ``(-1, 1]``.
+        """
         if not -1 < lam <= 1:
             raise ValueError(f"lam = Iz/Ix - 1 must lie in (-1, 1], got {lam!r}")
         return cls(transverse_inertia_kgm2, (1 + lam) * transverse_inertia_kgm2, mass_kg)
@@ -83,11 +107,33 @@ class SymmetricBody:
         return self.spin_inertia_kgm2 / self.transverse_inertia_kgm2 - 1
 
     def inertia_kgm2(self, t: float) -> tuple[float, float]:
-        """``(Ix, Iz)`` in kg m^2 (constant)."""
+        """``(Ix, Iz)`` (constant).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        tuple of float
+            ``(Ix, Iz)``, kg*m^2.
+        """
         return self.transverse_inertia_kgm2, self.spin_inertia_kgm2
 
     def mass(self, t: float) -> float:
-        """Mass in kg (constant)."""
+        """Mass (constant).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Mass, kg.
+        """
         return self.mass_kg
 
 
@@ -100,15 +146,26 @@ def linear_plant(body: SymmetricBody, spin_rate_radps: float,
                  frame: str = "body") -> control.StateSpace:
     """The small-angle transverse dynamics at constant spin as a named ``StateSpace``.
 
-    Args:
-        body: the symmetric body.
-        spin_rate_radps: spin rate ``s0`` (rad/s), held constant (no roll torque).
-        frame: ``"body"`` (body-fixed torques, states ``omega_x, omega_y, a_re, a_im``) or
-            ``"inertial"`` (inertially fixed torques, states ``Omega_X, Omega_Y,
-            alpha_I_re, alpha_I_im``); see the module docstring.
+    Parameters
+    ----------
+    body : SymmetricBody
+        The symmetric body.
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s, held constant (no roll torque).
+    frame : {"body", "inertial"}, optional
+        ``"body"``: body-fixed torques, states ``omega_x, omega_y, a_re, a_im``;
+        ``"inertial"``: inertially fixed torques, states ``Omega_X, Omega_Y,
+        alpha_I_re, alpha_I_im``; see the module docstring.
 
-    Returns:
-        A ``control.StateSpace`` whose outputs are its states (rad/s and rad).
+    Returns
+    -------
+    control.StateSpace
+        Torque inputs (N*m); outputs are the states (rad/s and rad).
+
+    Raises
+    ------
+    ValueError
+        If ``frame`` is neither "body" nor "inertial".
     """
     s0, lam = float(spin_rate_radps), body.lam
     eye, zero = np.eye(2), np.zeros((2, 2))
@@ -127,7 +184,22 @@ def linear_plant(body: SymmetricBody, spin_rate_radps: float,
 
 
 def inertial_attitude(a_rad: np.ndarray, t_s: np.ndarray, spin_rate_radps: float) -> np.ndarray:
-    """``alpha_I = a exp(i s0 t)`` (rad, complex) from the body-frame angle of attack ``a``."""
+    """``alpha_I = a exp(i s0 t)`` from the body-frame angle of attack ``a``.
+
+    Parameters
+    ----------
+    a_rad : numpy.ndarray
+        Complex body-frame angle of attack, rad.
+    t_s : numpy.ndarray
+        Times, s.
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex inertial attitude ``alpha_I``, rad.
+    """
     return np.asarray(a_rad) * np.exp(1j * spin_rate_radps * np.asarray(t_s))
 
 
@@ -138,20 +210,79 @@ def inertial_attitude(a_rad: np.ndarray, t_s: np.ndarray, spin_rate_radps: float
 class MassProperties(Protocol):
     """What :func:`simulate` needs of a body: ``(Ix, Iz)`` (kg m^2) and mass (kg) vs time."""
 
-    def inertia_kgm2(self, t: float) -> tuple[float, float]: ...
+    def inertia_kgm2(self, t: float) -> tuple[float, float]:
+        """``(Ix, Iz)`` at time ``t``.
 
-    def mass(self, t: float) -> float: ...
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        tuple of float
+            ``(Ix, Iz)``, kg*m^2.
+        """
+        ...
+
+    def mass(self, t: float) -> float:
+        """Mass at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Mass, kg.
+        """
+        ...
 
 
 class Loads(Protocol):
-    """Body-fixed loads: torque (N m) given the body rates, force (N), and the times (s)
-    at which they jump (the integrator restarts there)."""
+    """Body-fixed loads: torque given the body rates, force, and the times at which they jump.
+
+    Attributes
+    ----------
+    breakpoints_s : tuple of float
+        Times at which the loads jump, s (the integrator restarts there).
+    """
 
     breakpoints_s: tuple[float, ...]
 
-    def torque_Nm(self, t: float, omega_radps: np.ndarray) -> np.ndarray: ...
+    def torque_Nm(self, t: float, omega_radps: np.ndarray) -> np.ndarray:
+        """Body-fixed torque at ``t``.
 
-    def force_N(self, t: float) -> np.ndarray: ...
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        omega_radps : numpy.ndarray
+            Body rates ``(wx, wy, wz)``, rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body-fixed torque ``(Lx, Ly, Lz)``, N*m.
+        """
+        ...
+
+    def force_N(self, t: float) -> np.ndarray:
+        """Body-fixed force at ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body-fixed force ``(Fx, Fy, Fz)``, N.
+        """
+        ...
 
 
 @dataclass(frozen=True)
@@ -159,13 +290,18 @@ class SpinUpTorque:
     """Spin jets: roll torque ``Lz(t)`` for ``0 <= t < duration_s`` and the cross-plane
     torque ``gamma Lz`` of an effective jet misalignment (eq 14).
 
-    Attributes:
-        spin_torque_Nm: roll torque at ``t = 0`` (N m).
-        duration_s: spin-up (torque) time ``t1`` (s).
-        jet_misalignment_rad: ``gamma`` (rad, complex: its argument is the direction of
-            the cross torque from the body x-axis).
-        decay_time_s: ``Lz(t) = Lz(0) exp(-t/decay_time_s)`` (a cold-gas blow-down);
-            ``inf`` gives the constant torque of the closed forms.
+    Attributes
+    ----------
+    spin_torque_Nm : float
+        Roll torque at ``t = 0``, N*m.
+    duration_s : float
+        Spin-up (torque) time ``t1``, s.
+    jet_misalignment_rad : complex, optional
+        ``gamma``, rad (its argument is the direction of the cross torque from the
+        body x-axis).
+    decay_time_s : float, optional
+        ``Lz(t) = Lz(0) exp(-t/decay_time_s)``, s (a cold-gas blow-down); ``inf``
+        gives the constant torque of the closed forms.
     """
 
     spin_torque_Nm: float
@@ -177,7 +313,26 @@ class SpinUpTorque:
     def for_final_spin(cls, body: SymmetricBody, final_spin_radps: float, duration_s: float,
                        jet_misalignment_rad: complex = 0j,
                        decay_time_s: float = math.inf) -> SpinUpTorque:
-        """The profile that spins ``body`` from rest to ``final_spin_radps`` in ``duration_s``."""
+        """The profile that spins ``body`` from rest to ``final_spin_radps`` in ``duration_s``.
+
+        Parameters
+        ----------
+        body : SymmetricBody
+            The body (its ``Iz`` sets the torque).
+        final_spin_radps : float
+            Spin rate at ``duration_s``, rad/s.
+        duration_s : float
+            Spin-up time, s.
+        jet_misalignment_rad : complex, optional
+            Effective jet misalignment ``gamma``, rad.
+        decay_time_s : float, optional
+            Blow-down time constant, s (inf: constant torque).
+
+        Returns
+        -------
+        SpinUpTorque
+            The profile.
+        """
         shape = (1.0 if math.isinf(decay_time_s)
                  else decay_time_s / duration_s * -math.expm1(-duration_s / decay_time_s))
         torque = body.spin_inertia_kgm2 * final_spin_radps / (duration_s * shape)
@@ -185,9 +340,24 @@ class SpinUpTorque:
 
     @property
     def breakpoints_s(self) -> tuple[float, ...]:
+        """The end of the spin-up, s."""
         return (self.duration_s,)
 
     def torque_Nm(self, t: float, omega_radps: np.ndarray) -> np.ndarray:
+        """Jet torque ``(Re gamma Lz, Im gamma Lz, Lz)``, zero after ``duration_s``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        omega_radps : numpy.ndarray
+            Body rates ``(wx, wy, wz)``, rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body-fixed torque ``(Lx, Ly, Lz)``, N*m.
+        """
         if t >= self.duration_s:
             return np.zeros(3)
         lz = self.spin_torque_Nm * math.exp(-t / self.decay_time_s)
@@ -195,6 +365,18 @@ class SpinUpTorque:
         return np.array([g.real * lz, g.imag * lz, lz])
 
     def force_N(self, t: float) -> np.ndarray:
+        """Zero: the spin jets apply torque only.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body-fixed force ``(Fx, Fy, Fz)``, N.
+        """
         return np.zeros(3)
 
 
@@ -202,16 +384,23 @@ class SpinUpTorque:
 class ThrustLoad:
     """A rocket on the roll axis with effective misalignment ``eps`` (section IV-B).
 
-    The body-fixed force is ``(0, F eps, F)`` and the torque ``(F eps arm, 0, 0)`` with
-    ``arm`` the distance from the centre of mass to the thrust point (eq 40). With a
-    mass flow, jet damping adds ``-mdot arm^2 (omega_x, omega_y, 0)`` (Appendix B, eq B-4).
+    The body-fixed force is ``(0, F eps, F)`` and the torque ``(F eps arm, 0, 0)``
+    (eq 40). With a mass flow, jet damping adds ``-mdot arm^2 (omega_x, omega_y, 0)``
+    (Appendix B, eq B-4).
 
-    Attributes:
-        thrust_N: thrust ``F`` (N), constant for ``0 <= t < burn_time_s``.
-        misalignment_rad: effective misalignment ``eps`` (rad).
-        lever_arm_m: ``arm`` (m), a number or a function of time (s).
-        burn_time_s: burn time ``tb`` (s).
-        mass_flow_kgps: ``mdot`` (kg/s) for the jet damping; 0 omits it.
+    Attributes
+    ----------
+    thrust_N : float
+        Thrust ``F``, N, constant for ``0 <= t < burn_time_s``.
+    misalignment_rad : float
+        Effective misalignment ``eps``, rad.
+    lever_arm_m : float or callable
+        Distance from the centre of mass to the thrust point, m; a number or a
+        function of time (s).
+    burn_time_s : float
+        Burn time ``tb``, s.
+    mass_flow_kgps : float, optional
+        ``mdot`` for the jet damping, kg/s; 0 omits it.
     """
 
     thrust_N: float
@@ -222,13 +411,39 @@ class ThrustLoad:
 
     @property
     def breakpoints_s(self) -> tuple[float, ...]:
+        """The burn-out time, s."""
         return (self.burn_time_s,)
 
     def arm_m(self, t: float) -> float:
-        """Lever arm (m) at time ``t`` (s)."""
+        """Lever arm at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Arm, m.
+        """
         return self.lever_arm_m(t) if callable(self.lever_arm_m) else float(self.lever_arm_m)
 
     def torque_Nm(self, t: float, omega_radps: np.ndarray) -> np.ndarray:
+        """Misalignment torque and jet damping, zero after burn-out.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+        omega_radps : numpy.ndarray
+            Body rates ``(wx, wy, wz)``, rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body-fixed torque ``(Lx, Ly, Lz)``, N*m.
+        """
         if t >= self.burn_time_s:
             return np.zeros(3)
         arm = self.arm_m(t)
@@ -237,6 +452,18 @@ class ThrustLoad:
                          -damping * omega_radps[1], 0.0])
 
     def force_N(self, t: float) -> np.ndarray:
+        """Thrust ``F (0, eps, 1)``, zero after burn-out.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body-fixed force ``(Fx, Fy, Fz)``, N.
+        """
         if t >= self.burn_time_s:
             return np.zeros(3)
         return self.thrust_N * np.array([0.0, self.misalignment_rad, 1.0])
@@ -245,17 +472,27 @@ class ThrustLoad:
 @dataclass(frozen=True)
 class BurningMotorBody:
     """A rigid payload plus a point-mass motor on its roll axis that burns at constant
-    flow (Appendix B, eqs B-1 and B-2). Roll inertia is held constant (the propellant
-    sits near the roll axis and takes its angular momentum with it).
+    flow (Appendix B, eqs B-1 and B-2).
 
-    Attributes:
-        payload_mass_kg: rigid mass ``M`` (kg).
-        payload_transverse_inertia_kgm2: ``I_x`` of the payload about its own CM (kg m^2).
-        spin_inertia_kgm2: ``Iz`` of the whole body (kg m^2), constant.
-        propellant_mass_kg: motor mass at ignition ``m0`` (kg).
-        mass_flow_kgps: ``mdot`` (kg/s).
-        motor_offset_m: ``l``, payload CM to motor CM along the roll axis (m).
-        nozzle_offset_m: ``p``, motor CM to the thrust point (m).
+    Roll inertia is held constant (the propellant sits near the roll axis and takes
+    its angular momentum with it).
+
+    Attributes
+    ----------
+    payload_mass_kg : float
+        Rigid mass ``M``, kg.
+    payload_transverse_inertia_kgm2 : float
+        ``I_x`` of the payload about its own CM, kg*m^2.
+    spin_inertia_kgm2 : float
+        ``Iz`` of the whole body, kg*m^2, constant.
+    propellant_mass_kg : float
+        Motor mass at ignition ``m0``, kg.
+    mass_flow_kgps : float
+        ``mdot``, kg/s.
+    motor_offset_m : float
+        ``l``, payload CM to motor CM along the roll axis, m.
+    nozzle_offset_m : float
+        ``p``, motor CM to the thrust point, m.
     """
 
     payload_mass_kg: float
@@ -277,30 +514,96 @@ class BurningMotorBody:
         return self.propellant_mass_kg / self.mass_flow_kgps
 
     def motor_mass_kg(self, t: float) -> float:
-        """``m(t) = m0 - mdot t`` (kg), zero after burn-out."""
+        """``m(t) = m0 - mdot t``, zero after burn-out.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Motor mass, kg.
+        """
         return max(self.propellant_mass_kg - self.mass_flow_kgps * t, 0.0)
 
     def mass(self, t: float) -> float:
-        """Total mass ``M + m(t)`` (kg)."""
+        """Total mass ``M + m(t)``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Mass, kg.
+        """
         return self.payload_mass_kg + self.motor_mass_kg(t)
 
     def cm_offset_m(self, t: float) -> float:
-        """``x = m l/(M + m)``: combined CM from the payload CM toward the motor (m)."""
+        """``x = m l/(M + m)``: combined CM from the payload CM toward the motor.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Offset, m.
+        """
         return self.motor_mass_kg(t) * self.motor_offset_m / self.mass(t)
 
     def inertia_kgm2(self, t: float) -> tuple[float, float]:
-        """``(Ix(t), Iz)`` with ``Ix = I_x + M x^2 + m (l - x)^2`` (eq B-2), kg m^2."""
+        """``(Ix(t), Iz)`` with ``Ix = I_x + M x^2 + m (l - x)^2`` (eq B-2).
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        tuple of float
+            ``(Ix, Iz)``, kg*m^2.
+        """
         m, x, l = self.motor_mass_kg(t), self.cm_offset_m(t), self.motor_offset_m
         ix = self.payload_transverse_inertia_kgm2 + self.payload_mass_kg * x**2 + m * (l - x)**2
         return ix, self.spin_inertia_kgm2
 
     def lam(self, t: float) -> float:
-        """Shape ``Iz/Ix(t) - 1`` (-)."""
+        """Shape ``Iz/Ix(t) - 1``.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Shape (dimensionless).
+        """
         ix, iz = self.inertia_kgm2(t)
         return iz / ix - 1
 
     def nozzle_arm_m(self, t: float) -> float:
-        """Combined CM to thrust point, ``p + l - x`` (m), the arm of eq B-3."""
+        """Combined CM to thrust point, ``p + l - x``, the arm of eq B-3.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            Arm, m.
+        """
         return self.nozzle_offset_m + self.motor_offset_m - self.cm_offset_m(t)
 
 
@@ -308,12 +611,18 @@ class BurningMotorBody:
 class RigidBodyMotion:
     """Samples of a nonlinear run. Attitude quaternions are body -> inertial, scalar last.
 
-    Attributes:
-        t_s: sample times (s).
-        omega_radps: body rates ``(N, 3)`` (rad/s).
-        quaternion: ``(N, 4)`` unit quaternions ``(x, y, z, w)``.
-        velocity_mps: inertial velocity ``(N, 3)`` (m/s) from the body-fixed force.
-        transverse_inertia_kgm2, spin_inertia_kgm2: ``Ix``, ``Iz`` at the samples (kg m^2).
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        Sample times (N,), s.
+    omega_radps : numpy.ndarray
+        Body rates (N, 3), rad/s.
+    quaternion : numpy.ndarray
+        (N, 4) unit quaternions ``(x, y, z, w)``.
+    velocity_mps : numpy.ndarray
+        Inertial velocity (N, 3) from the body-fixed force, m/s.
+    transverse_inertia_kgm2, spin_inertia_kgm2 : numpy.ndarray
+        ``Ix``, ``Iz`` at the samples (N,), kg*m^2.
     """
 
     t_s: np.ndarray
@@ -327,17 +636,35 @@ class RigidBodyMotion:
         return Rotation.from_quat(self.quaternion)
 
     def spin_axis(self) -> np.ndarray:
-        """Inertial unit vector of the body z-axis, ``(N, 3)``."""
+        """Inertial unit vector of the body z-axis.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, 3), dimensionless.
+        """
         return self._rotations().apply([0.0, 0.0, 1.0])
 
     def angular_momentum(self) -> np.ndarray:
-        """Inertial angular momentum ``(N, 3)`` (kg m^2/s)."""
+        """Inertial angular momentum.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N, 3), kg*m^2/s.
+        """
         inertia = np.column_stack([self.transverse_inertia_kgm2, self.transverse_inertia_kgm2,
                                    self.spin_inertia_kgm2])
         return self._rotations().apply(inertia * self.omega_radps)
 
     def alpha_I(self) -> np.ndarray:
-        """Exact ``theta exp(i phi)`` of the 3-1-3 angles of the z-axis (rad, complex)."""
+        """Exact ``theta exp(i phi)`` of the 3-1-3 angles of the z-axis.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) complex, rad.
+        """
         z = self.spin_axis()
         xy = z[:, 0] + 1j * z[:, 1]
         r = np.abs(xy)
@@ -345,17 +672,35 @@ class RigidBodyMotion:
         return np.arctan2(r, z[:, 2]) * direction
 
     def wobble_rad(self) -> np.ndarray:
-        """Angle between the body z-axis and the angular momentum (rad)."""
+        """Angle between the body z-axis and the angular momentum.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,), rad.
+        """
         return _angle(self.spin_axis(), self.angular_momentum())
 
     def momentum_direction(self) -> np.ndarray:
-        """``(Jx + i Jy)/Jz`` of the inertial angular momentum (rad for small tilts)."""
+        """``(Jx + i Jy)/Jz`` of the inertial angular momentum.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) complex, rad for small tilts.
+        """
         h = self.angular_momentum()
         with np.errstate(invalid="ignore", divide="ignore"):
             return (h[:, 0] + 1j * h[:, 1]) / h[:, 2]
 
     def dispersion(self) -> np.ndarray:
-        """Velocity dispersion ``(vX + i vY)/vZ`` (rad for small angles), eq 66."""
+        """Velocity dispersion ``(vX + i vY)/vZ``, eq 66.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) complex, rad for small angles.
+        """
         v = self.velocity_mps
         with np.errstate(invalid="ignore", divide="ignore"):
             return (v[:, 0] + 1j * v[:, 1]) / v[:, 2]
@@ -368,17 +713,44 @@ def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def euler313_quaternion(phi_rad: float, theta_rad: float, psi_rad: float) -> np.ndarray:
-    """Body -> inertial quaternion ``(x, y, z, w)`` of the seed's 3-1-3 angles (eq 7)."""
+    """Body -> inertial quaternion ``(x, y, z, w)`` of the seed's 3-1-3 angles (eq 7).
+
+    Parameters
+    ----------
+    phi_rad, theta_rad, psi_rad : float
+        The 3-1-3 Euler angles, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit quaternion ``(x, y, z, w)``.
+    """
     return Rotation.from_euler("ZXZ", [phi_rad, theta_rad, psi_rad]).as_quat()
 
 
 def wobbling_start(body: MassProperties, spin_rate_radps: float,
                    wobble_rad: float) -> tuple[np.ndarray, np.ndarray]:
-    """Body rates (rad/s) and attitude quaternion of a body coning at ``wobble_rad``.
+    """Body rates and attitude quaternion of a body coning at ``wobble_rad``.
 
     The state of section IV-D at ignition: spin ``s0`` about z, the z-axis tilted by
     ``theta0`` about the inertial X0 axis (3-1-3 angles ``(0, theta0, 0)``) and the
     angular momentum exactly along ``Z0`` (``omega_y = (Iz/Ix) s0 tan theta0``).
+
+    Parameters
+    ----------
+    body : MassProperties
+        Mass properties (evaluated at ``t = 0``).
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    wobble_rad : float
+        Tilt ``theta0``, rad.
+
+    Returns
+    -------
+    omega : numpy.ndarray
+        Body rates, rad/s.
+    quaternion : numpy.ndarray
+        Body -> inertial attitude ``(x, y, z, w)``.
     """
     ix, iz = body.inertia_kgm2(0.0)
     omega = np.array([0.0, iz / ix * spin_rate_radps * math.tan(wobble_rad), spin_rate_radps])
@@ -416,15 +788,30 @@ def simulate(body: MassProperties, loads: Loads, omega0_radps, t_eval_s,
              quaternion0=(0.0, 0.0, 0.0, 1.0)) -> RigidBodyMotion:
     """Integrate Euler's equations, quaternion attitude and velocity from ``t = 0``.
 
-    Args:
-        body: mass properties (constant :class:`SymmetricBody` or time-varying).
-        loads: body-fixed torque and force; the run restarts at their breakpoints.
-        omega0_radps: initial body rates ``(wx, wy, wz)`` (rad/s).
-        t_eval_s: strictly increasing sample times (s), starting at or after 0.
-        quaternion0: initial body -> inertial attitude ``(x, y, z, w)``.
+    Parameters
+    ----------
+    body : MassProperties
+        Mass properties (constant :class:`SymmetricBody` or time-varying).
+    loads : Loads
+        Body-fixed torque and force; the run restarts at their breakpoints.
+    omega0_radps : array_like
+        Initial body rates ``(wx, wy, wz)``, rad/s.
+    t_eval_s : array_like
+        Strictly increasing sample times, s, starting at or after 0.
+    quaternion0 : sequence of float, optional
+        Initial body -> inertial attitude ``(x, y, z, w)``.
 
-    Returns:
+    Returns
+    -------
+    RigidBodyMotion
         The sampled motion; velocity starts from zero.
+
+    Raises
+    ------
+    ValueError
+        If ``t_eval_s`` is not a non-empty, strictly increasing 1-D array of times >= 0 s.
+    RuntimeError
+        If the integrator fails on a segment.
     """
     t_eval = np.asarray(t_eval_s, dtype=float)
     if t_eval.ndim != 1 or t_eval.size == 0 or t_eval[0] < 0 or np.any(np.diff(t_eval) <= 0):
