@@ -34,14 +34,33 @@ import scipy.special
 
 
 def fresnel_e(v):
-    """``E(v) = C(v) + i S(v) = int_0^v exp(i pi u^2/2) du`` (complex, vectorised)."""
+    """``E(v) = C(v) + i S(v) = int_0^v exp(i pi u^2/2) du`` (vectorised).
+
+    Parameters
+    ----------
+    v : float or array_like
+        Argument (dimensionless).
+
+    Returns
+    -------
+    complex or numpy.ndarray
+        ``E(v)`` (dimensionless).
+    """
     s, c = scipy.special.fresnel(v)
     return c + 1j * s
 
 
 @dataclass(frozen=True)
 class FresnelPeak:
-    """Largest ``|C(v) + i S(v)|`` over ``v >= 0``: the "0.95" of the bounds (33), (36)."""
+    """Largest ``|C(v) + i S(v)|`` over ``v >= 0``: the "0.95" of the bounds (33), (36).
+
+    Attributes
+    ----------
+    argument : float
+        ``v`` of the peak (dimensionless).
+    modulus : float
+        ``|E(v)|`` there (dimensionless).
+    """
 
     argument: float
     modulus: float
@@ -49,7 +68,13 @@ class FresnelPeak:
 
 @functools.cache
 def fresnel_peak() -> FresnelPeak:
-    """Locate the peak of ``|E(v)|`` (the first maximum, near ``v = 1.21``)."""
+    """Locate the peak of ``|E(v)|`` (the first maximum, near ``v = 1.21``).
+
+    Returns
+    -------
+    FresnelPeak
+        Its argument and modulus (cached).
+    """
     res = scipy.optimize.minimize_scalar(lambda v: -abs(fresnel_e(v)), bounds=(0.5, 2.0),
                                          method="bounded", options={"xatol": 1e-10})
     return FresnelPeak(float(res.x), float(-res.fun))
@@ -63,8 +88,22 @@ def fresnel_peak() -> FresnelPeak:
 class SpinUpCoefficients:
     """``K1 ... K4`` of eqs (19), (20), (24), (25) for one shape and spin-up.
 
-    ``k1`` and ``k3`` are dimensionless (rad of error per rad of ``gamma``); ``k2_s`` and
-    ``k4_s`` are in s (rad of error per rad/s of tip-off).
+    Attributes
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    spin_rate_radps : float
+        Final spin ``s0``, rad/s.
+    spinup_time_s : float
+        Torque time ``t1``, s.
+    k1 : complex
+        Wobble per rad of jet misalignment ``gamma`` (rad/rad).
+    k2_s : complex
+        Wobble per rad/s of tip-off rate, s.
+    k3 : complex
+        Inertial displacement per rad of ``gamma`` (rad/rad).
+    k4_s : complex
+        Inertial displacement per rad/s of tip-off rate, s.
     """
 
     lam: float
@@ -109,11 +148,20 @@ def spinup_coefficients(lam: float, spin_rate_radps: float,
                         spinup_time_s: float) -> SpinUpCoefficients:
     """``K1 ... K4`` from the Fresnel forms (29)-(32).
 
-    Args:
-        lam: shape ``Iz/Ix - 1``.
-        spin_rate_radps: final spin ``s0`` (rad/s), reached at constant roll torque.
-        spinup_time_s: torque time ``t1`` (s); 0 gives the instantaneous limits
-            ``K1 = 1, K2 = 1/((1+lam) s0), K3 = K4 = 0``.
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    spin_rate_radps : float
+        Final spin ``s0``, rad/s, reached at constant roll torque.
+    spinup_time_s : float
+        Torque time ``t1``, s; 0 gives the instantaneous limits
+        ``K1 = 1, K2 = 1/((1+lam) s0), K3 = K4 = 0``.
+
+    Returns
+    -------
+    SpinUpCoefficients
+        The four coefficients (rad/rad and s).
     """
     _check_shape(lam)
     s0, t1 = float(spin_rate_radps), float(spinup_time_s)
@@ -136,12 +184,17 @@ def spinup_coefficients(lam: float, spin_rate_radps: float,
 class SpinUpBounds:
     """Bounds (33), (34), (36) and the scale of (35).
 
-    Attributes:
-        k1_max: ``|K1| <= 0.9491 (pi/(|lam| s0 t1))^1/2`` (-).
-        k2_abs_s: ``|K2| = 1/((1 + lam) s0)`` exactly (s).
-        k3_scale: ``((1 + lam)/|lam|)^1/2``; the seed bounds ``|K3|`` by this times an
-            unspecified finite number (-).
-        k4_max_s: ``|K4| <= 0.9491 (pi t1/((1 + lam) s0))^1/2`` (s).
+    Attributes
+    ----------
+    k1_max : float
+        ``|K1| <= 0.9491 (pi/(|lam| s0 t1))^1/2`` (dimensionless).
+    k2_abs_s : float
+        ``|K2| = 1/((1 + lam) s0)`` exactly, s.
+    k3_scale : float
+        ``((1 + lam)/|lam|)^1/2``; the seed bounds ``|K3|`` by this times an
+        unspecified finite number (dimensionless).
+    k4_max_s : float
+        ``|K4| <= 0.9491 (pi t1/((1 + lam) s0))^1/2``, s.
     """
 
     k1_max: float
@@ -151,7 +204,22 @@ class SpinUpBounds:
 
 
 def spinup_bounds(lam: float, spin_rate_radps: float, spinup_time_s: float) -> SpinUpBounds:
-    """Bounds on ``|K1| ... |K4|`` (``lam != 0``, ``t1 > 0``)."""
+    """Bounds on ``|K1| ... |K4|``.
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless). Nonzero.
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    spinup_time_s : float
+        Torque time ``t1``, s (> 0).
+
+    Returns
+    -------
+    SpinUpBounds
+        The bounds (dimensionless and s).
+    """
     _check_shape(lam)
     s0, t1, peak = spin_rate_radps, spinup_time_s, fresnel_peak().modulus
     return SpinUpBounds(peak * math.sqrt(math.pi / (abs(lam) * s0 * t1)), 1 / ((1 + lam) * s0),
@@ -161,13 +229,17 @@ def spinup_bounds(lam: float, spin_rate_radps: float, spinup_time_s: float) -> S
 
 @dataclass(frozen=True)
 class SpinUpErrors:
-    """Errors at the end of spin-up (rad, complex).
+    """Errors at the end of spin-up (complex).
 
-    Attributes:
-        beta: wobble (eq 21) in body axes: its modulus is the half-angle of the cone the
-            z-axis then describes about the angular momentum.
-        alpha_I: inertial displacement of the body z-axis, ``theta exp(i phi)`` (eq 26).
-        spin_phase_rad: ``s0 t1/2`` (rad), which turns body-axis ``beta`` into inertial axes.
+    Attributes
+    ----------
+    beta : complex
+        Wobble (eq 21) in body axes, rad: its modulus is the half-angle of the cone
+        the z-axis then describes about the angular momentum.
+    alpha_I : complex
+        Inertial displacement of the body z-axis, ``theta exp(i phi)`` (eq 26), rad.
+    spin_phase_rad : float
+        ``s0 t1/2``, rad, which turns body-axis ``beta`` into inertial axes.
     """
 
     beta: complex
@@ -206,13 +278,22 @@ def spinup_errors(coefficients: SpinUpCoefficients, jet_misalignment_rad: comple
                   ) -> SpinUpErrors:
     """Wobble and inertial displacement after spin-up, eqs (21) and (26).
 
-    Args:
-        coefficients: ``K1 ... K4`` of the spin-up.
-        jet_misalignment_rad: effective misalignment ``gamma`` (rad; complex gives its
-            direction from the tip-off axis).
-        tipoff_rate_radps: transverse rate ``omega0`` at the start (rad/s).
-        initial_displacement_rad: ``a0 = theta0 + theta0' dt`` (rad) from release to the
-            start of spin-up.
+    Parameters
+    ----------
+    coefficients : SpinUpCoefficients
+        ``K1 ... K4`` of the spin-up.
+    jet_misalignment_rad : complex
+        Effective misalignment ``gamma``, rad (complex gives its direction from the
+        tip-off axis).
+    tipoff_rate_radps : float
+        Transverse rate ``omega0`` at the start, rad/s.
+    initial_displacement_rad : complex, optional
+        ``a0 = theta0 + theta0' dt``, rad, from release to the start of spin-up.
+
+    Returns
+    -------
+    SpinUpErrors
+        Wobble and inertial displacement, rad.
     """
     c = coefficients
     return SpinUpErrors(jet_misalignment_rad * c.k1 + tipoff_rate_radps * c.k2_s,
@@ -222,16 +303,49 @@ def spinup_errors(coefficients: SpinUpCoefficients, jet_misalignment_rad: comple
 
 def instantaneous_spinup_error(lam: float, spin_rate_radps: float,
                                jet_misalignment_rad: float, tipoff_rate_radps: float) -> float:
-    """``t1 -> 0`` estimate (37), ``gamma + omega0/((1 + lam) s0)`` (rad).
+    """``t1 -> 0`` estimate (37), ``gamma + omega0/((1 + lam) s0)``.
 
     The seed calls it usually the lowest value; it is an order-of-magnitude estimate.
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    jet_misalignment_rad : float
+        Effective misalignment ``gamma``, rad.
+    tipoff_rate_radps : float
+        Tip-off rate ``omega0``, rad/s.
+
+    Returns
+    -------
+    float
+        The error, rad.
     """
     return jet_misalignment_rad + tipoff_rate_radps / ((1 + lam) * spin_rate_radps)
 
 
 def sphere_spinup_error(spin_rate_radps: float, spinup_time_s: float,
                         jet_misalignment_rad: float, tipoff_rate_radps: float) -> complex:
-    """``E = E_x + i E_y`` of eq (28) for a sphere (``lam = 0``), section III-I (rad)."""
+    """``E = E_x + i E_y`` of eq (28) for a sphere (``lam = 0``), section III-I.
+
+    Parameters
+    ----------
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    spinup_time_s : float
+        Torque time ``t1``, s.
+    jet_misalignment_rad : float
+        Effective misalignment ``gamma``, rad.
+    tipoff_rate_radps : float
+        Tip-off rate ``omega0``, rad/s.
+
+    Returns
+    -------
+    complex
+        The error, rad.
+    """
     s0, t1, g, w0 = spin_rate_radps, spinup_time_s, jet_misalignment_rad, tipoff_rate_radps
     half = s0 * t1 / 2
     root = math.sqrt(math.pi * t1 / s0)
@@ -241,10 +355,20 @@ def sphere_spinup_error(spin_rate_radps: float, spinup_time_s: float,
 
 
 def combine_errors(terms: Sequence[complex], phases_known: bool) -> float:
-    """Magnitude of independent error terms (rad).
+    """Magnitude of independent error terms.
 
-    ``phases_known=True`` gives the vector sum ``|sum terms|`` (an immediate maneuver,
-    eq 28); ``False`` the root-sum-square (random relative phase after a coast, eq 27).
+    Parameters
+    ----------
+    terms : sequence of complex
+        The error terms, rad.
+    phases_known : bool
+        True gives the vector sum ``|sum terms|`` (an immediate maneuver, eq 28);
+        False the root-sum-square (random relative phase after a coast, eq 27).
+
+    Returns
+    -------
+    float
+        The combined error, rad.
     """
     if phases_known:
         return float(abs(sum(terms)))
@@ -263,12 +387,18 @@ class ThrustPhase:
     defines ``Z0``; ``omega0 = i (1 + lam) s0 theta0`` (eq 52), ``alpha_I(0) = theta0``.
     Thrust is constant, through the roll axis (no roll torque).
 
-    Attributes:
-        lam: shape ``Iz/Ix - 1`` (nonzero).
-        spin_rate_radps: ``s0`` (rad/s).
-        cross_accel_radps2: ``N = l F eps/Ix`` (rad/s^2), real and positive (worst case).
-        misalignment_rad: ``eps`` (rad).
-        initial_wobble_rad: ``theta0`` (rad), the spin-up wobble.
+    Attributes
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless). Nonzero.
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    cross_accel_radps2 : float
+        ``N = l F eps/Ix``, rad/s^2, real and positive (worst case).
+    misalignment_rad : float
+        ``eps``, rad.
+    initial_wobble_rad : float
+        ``theta0``, rad, the spin-up wobble.
     """
 
     lam: float
@@ -293,14 +423,36 @@ class ThrustPhase:
         return spin, precession, self.asymptotic_dispersion
 
     def body_rate(self, t_s) -> np.ndarray:
-        """``omega(t)`` of eq (43), rad/s (complex)."""
+        """``omega(t)`` of eq (43).
+
+        Parameters
+        ----------
+        t_s : float or array_like
+            Time since ignition, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex transverse body rate, rad/s.
+        """
         lam, s0, n = self.lam, self.spin_rate_radps, self.cross_accel_radps2
         w0 = 1j * (1 + lam) * s0 * self.initial_wobble_rad
         centre = 1j * n / (lam * s0)
         return (w0 - centre) * np.exp(1j * lam * s0 * np.asarray(t_s)) + centre
 
     def attitude(self, t_s) -> np.ndarray:
-        """Inertial attitude ``alpha_I(t)`` of eq (54), rad (complex)."""
+        """Inertial attitude ``alpha_I(t)`` of eq (54).
+
+        Parameters
+        ----------
+        t_s : float or array_like
+            Time since ignition, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex attitude, rad.
+        """
         lam, s0, n, th0 = (self.lam, self.spin_rate_radps, self.cross_accel_radps2,
                            self.initial_wobble_rad)
         t = np.asarray(t_s)
@@ -308,7 +460,18 @@ class ThrustPhase:
                 - n / (lam * s0**2) * (1 - np.exp(1j * s0 * t)))
 
     def dispersion_integral(self, t_s) -> np.ndarray:
-        """``int_0^t F_c/F dt`` (rad s, complex): the bracket of eq (63)."""
+        """``int_0^t F_c/F dt``: the bracket of eq (63).
+
+        Parameters
+        ----------
+        t_s : float or array_like
+            Time since ignition, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex integral, rad*s.
+        """
         spin, precession, bias = self._terms
         t = np.asarray(t_s)
         s0 = self.spin_rate_radps
@@ -316,13 +479,35 @@ class ThrustPhase:
                 + 1j * bias * t)
 
     def cross_velocity(self, t_s, thrust_accel_mps2: float) -> np.ndarray:
-        """Cross velocity ``v_c = vX + i vY`` (m/s) of eq (63) for thrust acceleration
-        ``F/m`` (m/s^2)."""
+        """Cross velocity ``v_c = vX + i vY`` of eq (63).
+
+        Parameters
+        ----------
+        t_s : float or array_like
+            Time since ignition, s.
+        thrust_accel_mps2 : float
+            Thrust acceleration ``F/m``, m/s^2.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex cross velocity, m/s.
+        """
         return thrust_accel_mps2 * self.dispersion_integral(t_s)
 
     def dispersion(self, t_s) -> np.ndarray:
-        """Velocity dispersion ``alpha(t) = v_c/v_z`` of eq (67), rad (complex); at
-        ``t = 0`` its limit ``i (eps - theta0)``."""
+        """Velocity dispersion ``alpha(t) = v_c/v_z`` of eq (67).
+
+        Parameters
+        ----------
+        t_s : float or array_like
+            Time since ignition, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Complex dispersion, rad; at ``t = 0`` its limit ``i (eps - theta0)``.
+        """
         t = np.asarray(t_s, dtype=float)
         safe = np.where(t > 0, t, 1.0)
         return np.where(t > 0, self.dispersion_integral(safe) / safe,
@@ -339,8 +524,20 @@ class ThrustPhase:
         return self.cross_accel_radps2 / ((1 + self.lam) * self.spin_rate_radps**2)
 
     def envelope(self, t_s) -> np.ndarray:
-        """Maximum envelope of ``|alpha(t)|`` (rad), eqs (74)-(75) in the general form
-        ``((2S/t)^2 + (S/t + alpha_inf)^2)^1/2`` with ``S = |K1| + |K2|``; ``inf`` at 0."""
+        """Maximum envelope of ``|alpha(t)|``, eqs (74)-(75).
+
+        General form ``((2S/t)^2 + (S/t + alpha_inf)^2)^1/2`` with ``S = |K1| + |K2|``.
+
+        Parameters
+        ----------
+        t_s : float or array_like
+            Time since ignition, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Envelope, rad; ``inf`` at 0.
+        """
         spin, precession, bias = self._terms
         amplitude = abs(spin) + abs(precession)
         t = np.asarray(t_s, dtype=float)
@@ -358,7 +555,18 @@ class ThrustPhase:
         return self.cross_accel_radps2 / (self.lam * self.spin_rate_radps**2)
 
     def final_wobble(self, t_s) -> np.ndarray:
-        """Wobble ``|omega(t)|/((1 + lam) s0)`` (rad) during the burn, eqs (18), (43)."""
+        """Wobble ``|omega(t)|/((1 + lam) s0)`` during the burn, eqs (18), (43).
+
+        Parameters
+        ----------
+        t_s : float or array_like
+            Time since ignition, s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Wobble, rad.
+        """
         return np.abs(self.body_rate(t_s)) / ((1 + self.lam) * self.spin_rate_radps)
 
     @property
@@ -368,19 +576,63 @@ class ThrustPhase:
         return abs(self.initial_wobble_rad - c) + abs(c)
 
     def revolutions(self, burn_time_s: float) -> float:
-        """``s0 tb/2 pi``: the seed's rule asks for at least 3 (-)."""
+        """``s0 tb/2 pi``: the seed's rule asks for at least 3.
+
+        Parameters
+        ----------
+        burn_time_s : float
+            Burn time ``tb``, s.
+
+        Returns
+        -------
+        float
+            Revolutions during the burn (dimensionless).
+        """
         return self.spin_rate_radps * burn_time_s / (2 * math.pi)
 
     def impulse_constant(self, burn_time_s: float) -> float:
-        """``K = I_T l eps/Iz = N tb/(1 + lam)`` (rad/s), so ``alpha_inf = K/(s0^2 tb)``
-        (eq 70, the constant of Fig. 19)."""
+        """``K = I_T l eps/Iz = N tb/(1 + lam)``, so ``alpha_inf = K/(s0^2 tb)``.
+
+        Eq 70, the constant of Fig. 19.
+
+        Parameters
+        ----------
+        burn_time_s : float
+            Burn time ``tb``, s.
+
+        Returns
+        -------
+        float
+            ``K``, rad/s.
+        """
         return self.cross_accel_radps2 * burn_time_s / (1 + self.lam)
 
 
 def asymptotic_dispersion(total_impulse_Ns: float, lever_arm_m: float, misalignment_rad: float,
                           spin_inertia_kgm2: float, spin_rate_radps: float,
                           burn_time_s: float) -> float:
-    """``alpha_inf = (I_T l eps/Iz)/(s0^2 tb)`` (rad), eq (70); valid for a sphere too."""
+    """``alpha_inf = (I_T l eps/Iz)/(s0^2 tb)``, eq (70); valid for a sphere too.
+
+    Parameters
+    ----------
+    total_impulse_Ns : float
+        Total impulse ``I_T``, N*s.
+    lever_arm_m : float
+        CM to thrust point ``l``, m.
+    misalignment_rad : float
+        Thrust misalignment ``eps``, rad.
+    spin_inertia_kgm2 : float
+        ``Iz``, kg*m^2.
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    burn_time_s : float
+        Burn time ``tb``, s.
+
+    Returns
+    -------
+    float
+        Asymptotic dispersion, rad.
+    """
     return (total_impulse_Ns * lever_arm_m * misalignment_rad / spin_inertia_kgm2
             / (spin_rate_radps**2 * burn_time_s))
 
@@ -389,11 +641,16 @@ def asymptotic_dispersion(total_impulse_Ns: float, lever_arm_m: float, misalignm
 class ZeroSpinBurn:
     """Velocity of a non-spinning burn with constant misalignment torque (Appendix D).
 
-    Attributes:
-        t_s: times (s).
-        cross_velocity_mps: ``V_x`` (m/s), in the plane of the turn.
-        axial_velocity_mps: ``V_z`` (m/s), along the initial thrust axis.
-        thrust_accel_mps2: ``F/m`` (m/s^2).
+    Attributes
+    ----------
+    t_s : numpy.ndarray
+        Times, s.
+    cross_velocity_mps : numpy.ndarray
+        ``V_x``, in the plane of the turn, m/s.
+    axial_velocity_mps : numpy.ndarray
+        ``V_z``, along the initial thrust axis, m/s.
+    thrust_accel_mps2 : float
+        ``F/m``, m/s^2.
     """
 
     t_s: np.ndarray
@@ -420,7 +677,28 @@ def zero_spin_burn(thrust_accel_mps2: float, cross_accel_radps2: float, t_s,
 
     Completing the square turns (D-3) into a Fresnel difference:
     ``V_z + i V_x = (F/m) (pi/N)^1/2 exp(-i theta0'^2/(2N)) [E(k (t + t0)) - E(k t0)]``
-    with ``k = (N/pi)^1/2`` and ``t0 = theta0'/N``; ``N > 0`` (rad/s^2).
+    with ``k = (N/pi)^1/2`` and ``t0 = theta0'/N``.
+
+    Parameters
+    ----------
+    thrust_accel_mps2 : float
+        ``F/m``, m/s^2.
+    cross_accel_radps2 : float
+        Angular acceleration ``N`` of the misalignment torque, rad/s^2 (> 0).
+    t_s : array_like
+        Times, s.
+    initial_rate_radps : float, optional
+        ``theta0'``, rad/s.
+
+    Returns
+    -------
+    ZeroSpinBurn
+        Cross and axial velocities, m/s.
+
+    Raises
+    ------
+    ValueError
+        If ``cross_accel_radps2`` is not positive.
     """
     if not cross_accel_radps2 > 0:
         raise ValueError(f"cross_accel_radps2 must be positive, got {cross_accel_radps2!r}")
@@ -444,10 +722,14 @@ class YoYo:
     ``l = a omega0 t`` and ``omega/omega0 = (c - l^2)/(c + l^2)`` with
     ``c = (I + 2 m a^2)/(2 m)``; the cords are released at ``l = R``.
 
-    Attributes:
-        spin_inertia_kgm2: spin-axis inertia ``I`` of the body without the weights (kg m^2).
-        weight_mass_kg: mass ``m`` of one weight (kg).
-        radius_m: ``a``, spin axis to the cord attachment (m).
+    Attributes
+    ----------
+    spin_inertia_kgm2 : float
+        Spin-axis inertia ``I`` of the body without the weights, kg*m^2.
+    weight_mass_kg : float
+        Mass ``m`` of one weight, kg.
+    radius_m : float
+        ``a``, spin axis to the cord attachment, m.
     """
 
     spin_inertia_kgm2: float
@@ -460,8 +742,20 @@ class YoYo:
             2 * self.weight_mass_kg)
 
     def cord_length_m(self, spin_ratio: float) -> float:
-        """Cord length ``R`` (m) for final/initial spin ``omega/omega0`` (eq E-1); the
-        ratio does not depend on ``omega0``."""
+        """Cord length ``R`` for final/initial spin ``omega/omega0`` (eq E-1).
+
+        The ratio does not depend on ``omega0``.
+
+        Parameters
+        ----------
+        spin_ratio : float
+            ``omega/omega0`` after release (dimensionless).
+
+        Returns
+        -------
+        float
+            ``R``, m.
+        """
         return math.sqrt(self._c * (1 - spin_ratio) / (1 + spin_ratio))
 
     @property
@@ -470,24 +764,77 @@ class YoYo:
         return math.sqrt(self._c)
 
     def spin_ratio(self, unwound_length_m) -> np.ndarray:
-        """``omega/omega0`` (-) after unwinding ``l`` (m)."""
+        """``omega/omega0`` after unwinding ``l``.
+
+        Parameters
+        ----------
+        unwound_length_m : float or array_like
+            Unwound length ``l``, m.
+
+        Returns
+        -------
+        numpy.ndarray
+            Spin ratio (dimensionless).
+        """
         l2 = np.asarray(unwound_length_m, dtype=float) ** 2
         return (self._c - l2) / (self._c + l2)
 
     def despin_time_s(self, initial_spin_radps: float, spin_ratio: float) -> float:
-        """Time (s) to unwind the cord for ``spin_ratio``: ``R/(a omega0)``."""
+        """Time to unwind the cord for ``spin_ratio``: ``R/(a omega0)``.
+
+        Parameters
+        ----------
+        initial_spin_radps : float
+            ``omega0``, rad/s.
+        spin_ratio : float
+            Final over initial spin (dimensionless).
+
+        Returns
+        -------
+        float
+            Time, s.
+        """
         return self.cord_length_m(spin_ratio) / (self.radius_m * initial_spin_radps)
 
     def cord_tension_N(self, initial_spin_radps: float, unwound_length_m) -> np.ndarray:
-        """Tension in each cord (N) at unwound length ``l``: ``2 c I omega0^2 l/(c + l^2)^2``
-        (from ``I omega' = -2 T a``)."""
+        """Tension in each cord at unwound length ``l``: ``2 c I omega0^2 l/(c + l^2)^2``.
+
+        From ``I omega' = -2 T a``.
+
+        Parameters
+        ----------
+        initial_spin_radps : float
+            ``omega0``, rad/s.
+        unwound_length_m : float or array_like
+            Unwound length ``l``, m.
+
+        Returns
+        -------
+        numpy.ndarray
+            Tension, N.
+        """
         l = np.asarray(unwound_length_m, dtype=float)
         return (2 * self._c * self.spin_inertia_kgm2 * initial_spin_radps**2 * l
                 / (self._c + l * l) ** 2)
 
     def max_tension_N(self, initial_spin_radps: float, cord_length_m: float) -> float:
-        """Largest cord tension (N) for a cord of length ``R``: at ``l = (c/3)^1/2``, where it
-        is ``(3 3^1/2/8) I omega0^2 / c^1/2``, or at release for a shorter cord."""
+        """Largest cord tension for a cord of length ``R``.
+
+        At ``l = (c/3)^1/2``, where it is ``(3 3^1/2/8) I omega0^2 / c^1/2``, or at
+        release for a shorter cord.
+
+        Parameters
+        ----------
+        initial_spin_radps : float
+            ``omega0``, rad/s.
+        cord_length_m : float
+            ``R``, m.
+
+        Returns
+        -------
+        float
+            Tension, N.
+        """
         return float(self.cord_tension_N(initial_spin_radps,
                                          min(cord_length_m, math.sqrt(self._c / 3))))
 
@@ -497,26 +844,54 @@ class YoYo:
 
 
 def energy_ratio(lam: float, wobble_rad) -> np.ndarray:
-    """``T/T0 = 1 + lam sin^2 theta`` at constant angular momentum (eq 79), -.
+    """``T/T0 = 1 + lam sin^2 theta`` at constant angular momentum (eq 79).
 
     Energy loss can only raise ``theta`` if ``lam < 0`` (spin about the minor axis).
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    wobble_rad : float or array_like
+        Wobble ``theta``, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        Kinetic-energy ratio (dimensionless).
     """
     return 1 + lam * np.sin(np.asarray(wobble_rad)) ** 2
 
 
 def wobble_energy_slope(lam: float, wobble_rad) -> np.ndarray:
-    """``d theta/d(T/T0) = 1/(lam sin 2 theta)`` (rad), eq (80)."""
+    """``d theta/d(T/T0) = 1/(lam sin 2 theta)``, eq (80).
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    wobble_rad : float or array_like
+        Wobble ``theta``, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        Slope, rad per unit energy ratio.
+    """
     return 1 / (lam * np.sin(2 * np.asarray(wobble_rad)))
 
 
 @dataclass(frozen=True)
 class PrecessionRates:
-    """Torque-free rates at wobble ``theta`` with ``theta' = 0`` (eqs 86, 87), rad/s.
+    """Torque-free rates at wobble ``theta`` with ``theta' = 0`` (eqs 86, 87).
 
-    Attributes:
-        precession_radps: ``phi' = (1 + lam) s0``.
-        relative_spin_radps: ``psi' = -lam s0 cos theta``, the rate at which a body element
-            sees the fluctuating forces.
+    Attributes
+    ----------
+    precession_radps : float
+        ``phi' = (1 + lam) s0``, rad/s.
+    relative_spin_radps : float
+        ``psi' = -lam s0 cos theta``, rad/s, the rate at which a body element sees the
+        fluctuating forces.
     """
 
     precession_radps: float
@@ -524,7 +899,22 @@ class PrecessionRates:
 
 
 def precession_rates(lam: float, spin_rate_radps: float, wobble_rad: float) -> PrecessionRates:
-    """Eqs (86)-(87) with ``theta' = 0``; ``s0`` is the spin at zero wobble (rad/s)."""
+    """Eqs (86)-(87) with ``theta' = 0``.
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    spin_rate_radps : float
+        ``s0``, the spin at zero wobble, rad/s.
+    wobble_rad : float
+        Wobble ``theta``, rad.
+
+    Returns
+    -------
+    PrecessionRates
+        Precession and relative spin rates, rad/s.
+    """
     return PrecessionRates((1 + lam) * spin_rate_radps,
                            -lam * spin_rate_radps * math.cos(wobble_rad))
 
@@ -533,13 +923,19 @@ def precession_rates(lam: float, spin_rate_radps: float, wobble_rad: float) -> P
 class DampedElement:
     """A flexible mass element modelled as a linear oscillator (eq 90).
 
-    Attributes:
-        mass_kg: element mass ``dm`` (kg).
-        natural_freq_radps: ``omega_n`` (rad/s).
-        quality_factor: ``Q`` (-) of the damping term ``(omega_n/Q) u'`` of eq (90).
-        radius_m: distance ``rho`` from the roll axis (m).
-        axial: the element flexes along the roll axis (``True``) or in the ``xi-eta``
-            plane (``False``); this picks the fluctuating acceleration of eq (89).
+    Attributes
+    ----------
+    mass_kg : float
+        Element mass ``dm``, kg.
+    natural_freq_radps : float
+        ``omega_n``, rad/s.
+    quality_factor : float
+        ``Q`` (dimensionless) of the damping term ``(omega_n/Q) u'`` of eq (90).
+    radius_m : float
+        Distance ``rho`` from the roll axis, m.
+    axial : bool, optional
+        The element flexes along the roll axis (True) or in the ``xi-eta`` plane
+        (False); this picks the fluctuating acceleration of eq (89).
     """
 
     mass_kg: float
@@ -551,10 +947,26 @@ class DampedElement:
 
 def fluctuating_accel_per_spin2(lam: float, wobble_rad: float, radius_m: float,
                                 axial: bool) -> float:
-    """Amplitude ``C1`` (m/rad^2) of the fluctuating acceleration ``s0^2 C1 cos psi``.
+    """Amplitude ``C1`` of the fluctuating acceleration ``s0^2 C1 cos psi``.
 
     Axial: ``rho (1 + lam)(1 - lam) sin theta cos theta`` (eq 89, rebuilt from eq 84);
     in-plane: ``-rho (1 + lam)^2 cos^2 theta`` (eq 89 as printed).
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    wobble_rad : float
+        Wobble ``theta``, rad.
+    radius_m : float
+        Distance ``rho`` from the roll axis, m.
+    axial : bool
+        Axial (True) or in-plane (False) element.
+
+    Returns
+    -------
+    float
+        ``C1``, m/rad^2.
     """
     if axial:
         return radius_m * (1 + lam) * (1 - lam) * math.sin(wobble_rad) * math.cos(wobble_rad)
@@ -563,12 +975,28 @@ def fluctuating_accel_per_spin2(lam: float, wobble_rad: float, radius_m: float,
 
 def dissipation_rate_W(lam: float, spin_rate_radps: float, wobble_rad: float,
                        element: DampedElement) -> float:
-    """Cycle-averaged ``dT/dt`` (W, negative) of one element, eq (94).
+    """Cycle-averaged ``dT/dt`` of one element, eq (94).
 
     The element is forced at ``psi' = C2 s0`` (``C2 = -lam cos theta``) with amplitude
     ``s0^2 C1``; its steady response dissipates ``(omega_n/2Q) s0^6 C1^2 C2^2 /
     ((omega_n^2 - C2^2 s0^2)^2 + (omega_n C2 s0/Q)^2)`` per unit mass. Assumes the
     forcing changes slowly (``theta'`` much less than ``s0``).
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    wobble_rad : float
+        Wobble ``theta``, rad.
+    element : DampedElement
+        The flexible element.
+
+    Returns
+    -------
+    float
+        ``dT/dt``, W (negative).
     """
     s0, wn, q = spin_rate_radps, element.natural_freq_radps, element.quality_factor
     c1 = fluctuating_accel_per_spin2(lam, wobble_rad, element.radius_m, element.axial)
@@ -580,12 +1008,29 @@ def dissipation_rate_W(lam: float, spin_rate_radps: float, wobble_rad: float,
 
 def tumble_rate_radps(lam: float, spin_inertia_kgm2: float, spin_rate_radps: float,
                       wobble_rad: float, element: DampedElement) -> float:
-    """``theta' = <dT/dt>/(T0 lam sin 2 theta)`` (rad/s), eq (95), ``T0 = Iz s0^2/2``.
+    """``theta' = <dT/dt>/(T0 lam sin 2 theta)``, eq (95), ``T0 = Iz s0^2/2``.
 
-    Limits (``P`` collects the shape and element constants): a stiff, lightly damped
-    element (``omega_n >> s0``, ``Q >> 1``) gives ``theta'`` proportional to ``s0^4``; heavy
-    damping (``s0/Q >> omega_n >> s0``) to ``s0^2``; a soft element (``s0 >> omega_n``) is
-    independent of ``s0``.
+    Limits: a stiff, lightly damped element (``omega_n >> s0``, ``Q >> 1``) gives
+    ``theta'`` proportional to ``s0^4``; heavy damping (``s0/Q >> omega_n >> s0``)
+    to ``s0^2``; a soft element (``s0 >> omega_n``) is independent of ``s0``.
+
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless).
+    spin_inertia_kgm2 : float
+        ``Iz``, kg*m^2.
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    wobble_rad : float
+        Wobble ``theta``, rad.
+    element : DampedElement
+        The flexible element.
+
+    Returns
+    -------
+    float
+        Wobble growth rate ``theta'``, rad/s.
     """
     t0 = spin_inertia_kgm2 * spin_rate_radps**2 / 2
     return (dissipation_rate_W(lam, spin_rate_radps, wobble_rad, element)
@@ -594,10 +1039,30 @@ def tumble_rate_radps(lam: float, spin_inertia_kgm2: float, spin_rate_radps: flo
 
 def tumble_time_s(lam: float, spin_inertia_kgm2: float, spin_rate_radps: float,
                   wobble_from_rad: float, wobble_to_rad: float, element: DampedElement) -> float:
-    """Time (s) for the wobble to grow between two angles: ``int d theta/theta'``.
+    """Time for the wobble to grow between two angles: ``int d theta/theta'``.
 
-    Needs ``lam < 0`` (the wobble of an oblate body decays instead) and angles strictly
-    inside (0, 90) deg, where ``theta'`` vanishes.
+    Parameters
+    ----------
+    lam : float
+        Shape ``Iz/Ix - 1`` (dimensionless). Negative (the wobble of an oblate body decays instead).
+    spin_inertia_kgm2 : float
+        ``Iz``, kg*m^2.
+    spin_rate_radps : float
+        Spin rate ``s0``, rad/s.
+    wobble_from_rad, wobble_to_rad : float
+        Start and end wobble, rad, strictly inside (0, 90) deg, where ``theta'`` vanishes.
+    element : DampedElement
+        The flexible element.
+
+    Returns
+    -------
+    float
+        Time, s.
+
+    Raises
+    ------
+    ValueError
+        If ``lam >= 0``.
     """
     if lam >= 0:
         raise ValueError("the wobble grows only for lam < 0 (spin about the minor axis)")
