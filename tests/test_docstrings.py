@@ -24,7 +24,6 @@ The section parser is small and local (numpydoc itself pulls in Sphinx).
 from __future__ import annotations
 
 import ast
-import re
 from pathlib import Path
 
 import pytest
