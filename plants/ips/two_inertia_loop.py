@@ -346,10 +346,20 @@ def pd_noncolocated_neutral_stiffness(J1: float, J2: float, K_R: float, K_P: flo
 class SingleAxisCase:
     """The single-axis flexible-interface loop of seed 000 section 4.1 (Fig 4-2).
 
-    Inertias ``inertia_1_kgm2`` (actuator body) and ``inertia_2_kgm2`` (far
-    body), loop ``bandwidth_hz``, interface ``damping_ratio``, the reference
-    interface frequency ``reference_hz`` (cantilever, p = 1) and the
-    interface-frequency range ``f_lo_hz``-``f_hi_hz`` searched (Hz).
+    Attributes
+    ----------
+    inertia_1_kgm2 : float, optional
+        Inertia of the actuator body, kg*m^2.
+    inertia_2_kgm2 : float, optional
+        Inertia of the far body, kg*m^2.
+    bandwidth_hz : float, optional
+        Loop bandwidth of the Table 2-4 gains, Hz.
+    damping_ratio : float, optional
+        Interface damping ratio (dimensionless).
+    reference_hz : float, optional
+        Reference interface frequency (cantilever, p = 1), Hz.
+    f_lo_hz, f_hi_hz : float, optional
+        Interface-frequency range searched, Hz.
     """
 
     inertia_1_kgm2: float = 100.4
@@ -363,10 +373,24 @@ class SingleAxisCase:
 
 def make_loop(config: SingleAxisCase, sensor_body: int, J1: float | None = None,
               J2: float | None = None, ideal_pd: bool = False) -> TwoInertiaLoop:
-    """The two-inertia loop of ``config``; gains on ``J1 + J2`` (kg*m^2).
+    """The two-inertia loop of ``config``; gains on ``J1 + J2``.
 
-    ``J1``, ``J2`` (kg*m^2) replace the case's inertias; ``ideal_pd`` gives a PD
-    law without the gyro and torquer lags.
+    Parameters
+    ----------
+    config : SingleAxisCase
+        The case.
+    sensor_body : {1, 2}
+        Body carrying the gyro.
+    J1, J2 : float, optional
+        Inertias replacing the case's, kg*m^2.
+    ideal_pd : bool, optional
+        True gives a PD law (integral gain zero) without the gyro and torquer lags.
+
+    Returns
+    -------
+    TwoInertiaLoop
+        The loop, with the reference stiffness ``J2 (2 pi reference_hz)^2`` (N*m/rad)
+        and the damping of ``damping_ratio`` (N*m*s/rad).
     """
     J1 = config.inertia_1_kgm2 if J1 is None else J1
     J2 = config.inertia_2_kgm2 if J2 is None else J2
@@ -382,5 +406,18 @@ def make_loop(config: SingleAxisCase, sensor_body: int, J1: float | None = None,
 
 
 def cantilever_hz(loop: TwoInertiaLoop, p: float) -> float:
-    """Cantilever interface frequency (Hz) at stiffness factor ``p``."""
+    """Cantilever interface frequency at stiffness factor ``p``.
+
+    Parameters
+    ----------
+    loop : TwoInertiaLoop
+        The loop (its ``K_ref`` and ``J2``).
+    p : float
+        Stiffness factor (dimensionless).
+
+    Returns
+    -------
+    float
+        ``sqrt(p K_ref / J2) / 2 pi``, Hz.
+    """
     return math.sqrt(p * loop.K_ref / loop.J2) / TWO_PI
