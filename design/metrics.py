@@ -44,7 +44,6 @@ from scipy.ndimage import maximum_filter1d, minimum_filter1d
 
 from arcsec.design.constants import RAD_PER_ARCSEC
 
-#: Radians per arc-second.
 _INDICES = ("peak", "ape", "rms", "mpe", "rpe", "pde")
 _CHUNK_ELEMENTS = 4_000_000
 
