@@ -57,13 +57,28 @@ def _in_s(coeffs) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TwoInertiaLoop:
-    """Rate + position + integral loop on a two-inertia plant (``plants.two_inertia``).
+    """Rate + position + integral loop on a two-inertia plant (``plants.ips.two_inertia``).
 
-    Torque on body 1; the gyro on body ``sensor_body`` (1: co-located, 2: far
-    body). ``J1``, ``J2`` in kg*m^2; at stiffness factor ``p`` the interface has
-    ``K = p K_ref`` (N*m/rad) and ``D = sqrt(p) D_ref`` (N*m*s/rad).
-    ``lags`` are SISO ``(A, B, C, D)`` blocks in series with the control law
-    (gyro, actuator, filters), e.g. :meth:`design.loops.SecondOrderLag.ss`.
+    Torque on body 1; at stiffness factor ``p`` the interface has ``K = p K_ref``
+    and ``D = sqrt(p) D_ref``.
+
+    Attributes
+    ----------
+    J1 : float
+        Inertia of body 1 (actuated), kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K_ref : float
+        Reference interface stiffness, N*m/rad.
+    D_ref : float
+        Reference interface damping, N*m*s/rad.
+    gains : PIDGains
+        Rate, position and integral gains (SI).
+    sensor_body : {1, 2}, optional
+        Body carrying the gyro (1: co-located, 2: far body).
+    lags : tuple, optional
+        SISO ``(A, B, C, D)`` blocks in series with the control law (gyro, actuator,
+        filters), e.g. :meth:`design.loops.SecondOrderLag.ss`.
     """
 
     J1: float
@@ -77,11 +92,21 @@ class TwoInertiaLoop:
     def characteristic(self) -> np.ndarray:
         """Closed-loop characteristic polynomial ``c[i, j]``: coefficient of s^i w^j, p = w^2.
 
-        ``den_G den_C prod(den_lag) + num_G num_C prod(num_lag)`` with the plant
-        rate transfer (seed eqs 7, 8) and the law ``(K_R s^2 + K_P s + K_I)/s^2``,
-        divided by the power of s common to every stiffness (a law without
-        integral gain leaves one more free state); its roots are the closed-loop
-        eigenvalues other than the :attr:`n_free` ones at the origin.
+        ``den_G den_C prod(den_lag) + num_G num_C prod(num_lag)`` with the plant rate
+        transfer (seed eqs 7, 8) and the law ``(K_R s^2 + K_P s + K_I)/s^2``, divided by
+        the power of s common to every stiffness (a law without integral gain leaves one
+        more free state); its roots are the closed-loop eigenvalues (1/s) other than the
+        :attr:`n_free` ones at the origin.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``c[i, j]``, SI coefficients.
+
+        Raises
+        ------
+        ValueError
+            If ``sensor_body`` is not 1 or 2.
         """
         if self.sensor_body not in (1, 2):
             raise ValueError(f"sensor_body must be 1 or 2, got {self.sensor_body}")
@@ -107,12 +132,24 @@ class TwoInertiaLoop:
         return two_inertia_model(self.J1, self.J2, self.K_ref, self.D_ref)
 
     def pointing_loop(self) -> PointingLoop:
-        """The loop as a :class:`design.loops.PointingLoop` (lags as series filters)."""
+        """The loop as a :class:`design.loops.PointingLoop` (lags as series filters).
+
+        Returns
+        -------
+        PointingLoop
+            One channel from ``omega_<sensor_body>`` (rad/s) to ``torque_1`` (N*m).
+        """
         return PointingLoop((LoopChannel(f"omega_{self.sensor_body}", "torque_1", self.gains,
                                          filters=tuple(self.lags)),))
 
     def family(self) -> StiffnessFamily:
-        """State-space stiffness family of the same loop (eigenvalue route, for comparison)."""
+        """State-space stiffness family of the same loop (eigenvalue route, for comparison).
+
+        Returns
+        -------
+        StiffnessFamily
+            Closed-loop state matrices (1/s) against the stiffness factor.
+        """
         loop = self.pointing_loop()
         return family_from_model(self.model(), TERM,
                                  lambda m: closed_loop_matrices(m.to_statespace(), loop)[0],
@@ -120,7 +157,18 @@ class TwoInertiaLoop:
 
 
 def hurwitz_matrix(coeffs: Sequence[float]) -> np.ndarray:
-    """Hurwitz matrix of ``a0 s^n + a1 s^(n-1) + ... + an`` (``H[i, j] = a[2j - i + 1]``)."""
+    """Hurwitz matrix of ``a0 s^n + a1 s^(n-1) + ... + an`` (``H[i, j] = a[2j - i + 1]``).
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        ``a0 .. an``, highest power first.
+
+    Returns
+    -------
+    numpy.ndarray
+        n x n Hurwitz matrix.
+    """
     a = np.asarray(coeffs, dtype=float)
     n = a.size - 1
     H = np.zeros((n, n))
@@ -135,10 +183,20 @@ def hurwitz_matrix(coeffs: Sequence[float]) -> np.ndarray:
 def hurwitz_boundary(coeffs: Sequence[float]) -> float:
     """Sign-carrying boundary function ``Delta_(n-1) * a_n`` of the normalised polynomial.
 
-    Zero where a root crosses the imaginary axis (``Delta_(n-1) = 0`` for a
-    pair at ``±jω``, ``a_n = 0`` for a real root at the origin). The
-    polynomial is first scaled to ``s = ω0 σ`` with ``ω0 = |a_n/a_0|^(1/n)``
-    and made monic, which multiplies the value by a positive factor only.
+    Zero where a root crosses the imaginary axis (``Delta_(n-1) = 0`` for a pair at
+    ``±jω``, ``a_n = 0`` for a real root at the origin). The polynomial is first
+    scaled to ``s = ω0 σ`` with ``ω0 = |a_n/a_0|^(1/n)`` and made monic, which
+    multiplies the value by a positive factor only.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        Polynomial coefficients, highest power first.
+
+    Returns
+    -------
+    float
+        The boundary function (dimensionless after the scaling).
     """
     a = np.asarray(coeffs, dtype=float)
     n = a.size - 1
@@ -149,7 +207,20 @@ def hurwitz_boundary(coeffs: Sequence[float]) -> float:
 
 @dataclass(frozen=True)
 class RouthBoundary:
-    """Neutral factor from the Routh-Hurwitz conditions; boundaries sorted, Hurwitz between."""
+    """Neutral factor from the Routh-Hurwitz conditions.
+
+    Attributes
+    ----------
+    factor : float
+        Smallest stiffness factor above which the loop stays Hurwitz (dimensionless);
+        ``p_lo`` when the range is all Hurwitz, inf when ``p_hi`` is not.
+    boundaries : tuple of float
+        Stiffness factors where a root crosses the imaginary axis, sorted.
+    hurwitz : tuple of bool
+        Whether each interval between consecutive boundaries is Hurwitz.
+    seconds : float
+        Computation time, s.
+    """
 
     factor: float
     boundaries: tuple[float, ...]
@@ -171,12 +242,27 @@ def routh_neutral_factor(loop: TwoInertiaLoop, p_lo: float, p_hi: float, *,
                          decay: float = 0.0, n_grid: int = 200) -> RouthBoundary:
     """Smallest p in ``[p_lo, p_hi]`` above which every closed-loop root has ``Re s < -decay``.
 
-    The characteristic polynomial, shifted by ``decay`` (1/s), is tested with
-    the Routh-Hurwitz conditions: zeros of :func:`hurwitz_boundary` in
-    ``w = sqrt(p)`` are bracketed on a geometric grid and refined by Brent's
-    method (1e-15 relative); each interval between them is classified with the
-    exact Routh array (:func:`design.routh.routh_array`). ``factor`` is
-    ``p_lo`` when the range is all Hurwitz and inf when ``p_hi`` is not.
+    The characteristic polynomial, shifted by ``decay``, is tested with the
+    Routh-Hurwitz conditions: zeros of :func:`hurwitz_boundary` in ``w = sqrt(p)``
+    are bracketed on a geometric grid and refined by Brent's method (1e-15
+    relative); each interval between them is classified with the exact Routh array
+    (:func:`design.routh.routh_array`).
+
+    Parameters
+    ----------
+    loop : TwoInertiaLoop
+        The loop.
+    p_lo, p_hi : float
+        Range of the stiffness factor (dimensionless).
+    decay : float, optional
+        Required decay rate, 1/s.
+    n_grid : int, optional
+        Number of points of the geometric grid.
+
+    Returns
+    -------
+    RouthBoundary
+        The neutral factor, the boundaries and the Hurwitz intervals.
     """
     start = time.perf_counter()
     c = _shift_s(loop.characteristic(), decay)
@@ -203,15 +289,14 @@ def routh_neutral_factor(loop: TwoInertiaLoop, p_lo: float, p_hi: float, *,
 
 def pd_noncolocated_neutral_stiffness(J1: float, J2: float, K_R: float, K_P: float,
                                       damping_ratio: float) -> float:
-    """Closed-form neutral stiffness (N*m/rad) of a PD rate loop with the sensor on body 2.
+    """Closed-form neutral stiffness of a PD rate loop with the sensor on body 2.
 
-    Ideal sensor and actuator, torque on body 1 (inertias in kg*m^2, ``K_R`` in
-    N*m*s/rad, ``K_P`` in N*m/rad). The interface keeps the damping ratio
-    ``zeta`` of its cantilever mode, ``D = c sqrt(K)`` with ``c = 2 zeta
-    sqrt(J2)`` (the seed's ``d = 2 zeta J (2 pi f)``). Seed eq 8 closed by
-    ``K_R + K_P/s`` gives the quartic ``a4 s^4 + ... + a0`` with ``a4 = J1 J2``,
-    ``a3 = S D``, ``a2 = S K + K_R D``, ``a1 = K_R K + K_P D``, ``a0 = K_P K``
-    (``S = J1 + J2``), all positive, so it is Hurwitz iff
+    Ideal sensor and actuator, torque on body 1. The interface keeps the damping
+    ratio ``zeta`` of its cantilever mode, ``D = c sqrt(K)`` with
+    ``c = 2 zeta sqrt(J2)`` (the seed's ``d = 2 zeta J (2 pi f)``). Seed eq 8
+    closed by ``K_R + K_P/s`` gives the quartic ``a4 s^4 + ... + a0`` with
+    ``a4 = J1 J2``, ``a3 = S D``, ``a2 = S K + K_R D``, ``a1 = K_R K + K_P D``,
+    ``a0 = K_P K`` (``S = J1 + J2``), all positive, so it is Hurwitz iff
     ``a3 a2 a1 - a3^2 a0 - a4 a1^2 > 0``. With ``w = sqrt(K)`` this is, after
     dividing by ``w^2``, the cubic
 
@@ -220,6 +305,29 @@ def pd_noncolocated_neutral_stiffness(J1: float, J2: float, K_R: float, K_P: flo
 
     negative at ``w = 0`` and positive for large ``w``: the neutral stiffness is
     the square of its largest real root.
+
+    Parameters
+    ----------
+    J1 : float
+        Inertia of body 1, kg*m^2.
+    J2 : float
+        Inertia of body 2, kg*m^2.
+    K_R : float
+        Rate gain, N*m*s/rad.
+    K_P : float
+        Position gain, N*m/rad.
+    damping_ratio : float
+        Damping ratio ``zeta`` of the cantilever mode (dimensionless).
+
+    Returns
+    -------
+    float
+        Neutral stiffness, N*m/rad.
+
+    Raises
+    ------
+    ValueError
+        If an inertia, gain or the damping ratio is not positive.
     """
     if not (J1 > 0 and J2 > 0 and K_R > 0 and K_P > 0 and damping_ratio > 0):
         raise ValueError("need positive inertias, gains and damping ratio")
@@ -238,10 +346,20 @@ def pd_noncolocated_neutral_stiffness(J1: float, J2: float, K_R: float, K_P: flo
 class SingleAxisCase:
     """The single-axis flexible-interface loop of seed 000 section 4.1 (Fig 4-2).
 
-    Inertias ``inertia_1_kgm2`` (actuator body) and ``inertia_2_kgm2`` (far
-    body), loop ``bandwidth_hz``, interface ``damping_ratio``, the reference
-    interface frequency ``reference_hz`` (cantilever, p = 1) and the
-    interface-frequency range ``f_lo_hz``-``f_hi_hz`` searched (Hz).
+    Attributes
+    ----------
+    inertia_1_kgm2 : float, optional
+        Inertia of the actuator body, kg*m^2.
+    inertia_2_kgm2 : float, optional
+        Inertia of the far body, kg*m^2.
+    bandwidth_hz : float, optional
+        Loop bandwidth of the Table 2-4 gains, Hz.
+    damping_ratio : float, optional
+        Interface damping ratio (dimensionless).
+    reference_hz : float, optional
+        Reference interface frequency (cantilever, p = 1), Hz.
+    f_lo_hz, f_hi_hz : float, optional
+        Interface-frequency range searched, Hz.
     """
 
     inertia_1_kgm2: float = 100.4
@@ -255,10 +373,24 @@ class SingleAxisCase:
 
 def make_loop(config: SingleAxisCase, sensor_body: int, J1: float | None = None,
               J2: float | None = None, ideal_pd: bool = False) -> TwoInertiaLoop:
-    """The two-inertia loop of ``config``; gains on ``J1 + J2`` (kg*m^2).
+    """The two-inertia loop of ``config``; gains on ``J1 + J2``.
 
-    ``J1``, ``J2`` (kg*m^2) replace the case's inertias; ``ideal_pd`` gives a PD
-    law without the gyro and torquer lags.
+    Parameters
+    ----------
+    config : SingleAxisCase
+        The case.
+    sensor_body : {1, 2}
+        Body carrying the gyro.
+    J1, J2 : float, optional
+        Inertias replacing the case's, kg*m^2.
+    ideal_pd : bool, optional
+        True gives a PD law (integral gain zero) without the gyro and torquer lags.
+
+    Returns
+    -------
+    TwoInertiaLoop
+        The loop, with the reference stiffness ``J2 (2 pi reference_hz)^2`` (N*m/rad)
+        and the damping of ``damping_ratio`` (N*m*s/rad).
     """
     J1 = config.inertia_1_kgm2 if J1 is None else J1
     J2 = config.inertia_2_kgm2 if J2 is None else J2
@@ -274,5 +406,18 @@ def make_loop(config: SingleAxisCase, sensor_body: int, J1: float | None = None,
 
 
 def cantilever_hz(loop: TwoInertiaLoop, p: float) -> float:
-    """Cantilever interface frequency (Hz) at stiffness factor ``p``."""
+    """Cantilever interface frequency at stiffness factor ``p``.
+
+    Parameters
+    ----------
+    loop : TwoInertiaLoop
+        The loop (its ``K_ref`` and ``J2``).
+    p : float
+        Stiffness factor (dimensionless).
+
+    Returns
+    -------
+    float
+        ``sqrt(p K_ref / J2) / 2 pi``, Hz.
+    """
     return math.sqrt(p * loop.K_ref / loop.J2) / TWO_PI
