@@ -46,7 +46,7 @@ from arcsec.plants.ips.two_inertia_loop import (
     pd_noncolocated_neutral_stiffness,
     routh_neutral_factor,
 )
-from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.framework.base import DEVIATES, FITTED, REPRODUCED
 from arcsec.studies.ips import flex_codesign, flex_single_axis, flex_table_4_1, interface_rows
 
 SA_CONFIG = flex_single_axis.Config()
@@ -236,18 +236,18 @@ def test_joint_codesign_meets_its_constraints_when_rechecked():
 # --- studies: every reported comparison pinned ----------------------------------------------
 
 PINNED_TABLE_4_1 = {
-    "iog-gimbal interface frequency (eq 11/12)": (8.312772, REPRODUCED, 1e-4),
-    "iog-gimbal interface stiffness": (1.405216e7, REPRODUCED, 1e-4),
-    "iog-telescope interface frequency (eq 11/12)": (2.686606, REPRODUCED, 1e-4),
-    "iog-telescope interface stiffness": (1.467774e6, REPRODUCED, 1e-4),
+    "iog-gimbal interface frequency (eq 11/12)": (8.312772, FITTED, 1e-4),
+    "iog-gimbal interface stiffness": (1.405216e7, FITTED, 1e-4),
+    "iog-telescope interface frequency (eq 11/12)": (2.686606, FITTED, 1e-4),
+    "iog-telescope interface stiffness": (1.467774e6, FITTED, 1e-4),
     "sepb-gimbal interface frequency (eq 11/12)": (10.61774, DEVIATES, 1e-4),
     "sepb-gimbal interface stiffness": (1.126905e7, DEVIATES, 1e-4),
-    "sepb-telescope interface frequency (eq 11/12)": (6.813652, REPRODUCED, 1e-4),
-    "sepb-telescope interface stiffness": (4.640699e6, DEVIATES, 1e-4),
+    "sepb-telescope interface frequency (eq 11/12)": (6.813652, FITTED, 1e-4),
+    "sepb-telescope interface stiffness": (4.640699e6, FITTED, 1e-4),
     "sepb-gimbal-1arcsec interface frequency (eq 11/12)": (0.7335751, DEVIATES, 2e-3),
     "sepb-gimbal-1arcsec interface stiffness": (53791.37, DEVIATES, 2e-3),
-    "fp-case2 interface frequency (eq 11/12)": (7.79728, REPRODUCED, 1e-4),
-    "fp-case2 interface stiffness": (1.114673e8, REPRODUCED, 1e-4),
+    "fp-case2 interface frequency (eq 11/12)": (7.79728, FITTED, 1e-4),
+    "fp-case2 interface stiffness": (1.114673e8, FITTED, 1e-4),
     "fp-case1-1arcsec interface frequency (eq 11/12)": (0.3192915, DEVIATES, 2e-3),
     "fp-case1-1arcsec interface stiffness": (186911.5, DEVIATES, 2e-3),
     "fp-case3-1arcsec interface frequency (eq 11/12)": (0.05, DEVIATES, 1e-4),
