@@ -369,7 +369,7 @@ def run(config: Config) -> StudyResult:
     result.notes.append("Single axis, largest relative difference to the exact Routh-Hurwitz "
                         "stiffness: " + ", ".join(f"{m} {v:.1e}" for m, v in worst.items()
                                                   if v > 0) + ".")
-    offset_cm = t41.sepb_offset_for(t41.Config().sepb_offset_fraction, sa)
+    offset_cm = t41.sepb_offset_for(t41.SEPB_OFFSET_FRACTION, sa)
     rows = [_row(t41.ROW[k], config, sa, offset_cm) for k in progress(config.rows, "rows")]
     neutral = [r for r in rows if r["requirement"] == "neutral"]
     result.notes.append(

@@ -55,6 +55,7 @@ from arcsec.studies.ips.interface_rows import (
     AXES,
     F_HI_HZ,
     POINTING_HI_HZ,
+    SEPB_OFFSET_FRACTION,
     ROW,
     ROWS,
     Answer,
@@ -75,7 +76,7 @@ REPRODUCES = ("seed000:H12", "seed000:H13", "seed000:H14", "seed000:Table 4-1",
 
 @dataclass(frozen=True)
 class Config:
-    sepb_offset_fraction: float = 0.5
+    sepb_offset_fraction: float = SEPB_OFFSET_FRACTION
     pointing_hi_hz: float = POINTING_HI_HZ
     margin_factors: tuple[float, ...] = (1.5, 2.0)
     iog_pointing_factors: tuple[float, ...] = (1.5, 2.0, 4.0, 8.0)

@@ -26,6 +26,8 @@ from arcsec.plants.registry import build_plant, plant_params, replacement_files
 
 #: Upper end (Hz) of the +-1 arcsec interface-frequency search.
 POINTING_HI_HZ = 10.0
+#: SEPB telescope CM offset for the +-1 arcsec row, as a fraction of the 1 arcsec offset.
+SEPB_OFFSET_FRACTION = 0.5
 
 LOS = (("los_theta_x", "los_theta_y"),)
 PALLET = (("pallet_a_theta_x", "pallet_a_theta_y"), ("pallet_b_theta_x", "pallet_b_theta_y"))
