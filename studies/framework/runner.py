@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from arcsec.studies import calibration_targets
-from arcsec.studies.framework import cache, deps, provenance
+from arcsec.studies.framework import cache, deps, provenance, register
 from arcsec.studies.framework.base import StudyResult, apply_sets, config_dict
 from arcsec.studies.framework.figures import figure_svg
 from arcsec.studies.framework.io import atomic_write
@@ -74,9 +74,11 @@ def run_named(name: str, sets: dict[str, str] | None = None,
 
 
 def _labelled(result: StudyResult) -> StudyResult:
-    """Record the parameter files; relabel fitted items; keep seed comparisons on seed runs only.
+    """Record the parameter files; classify comparisons; keep them on seed runs only.
 
-    Comparisons of calibration targets become ``fitted``
+    Every comparison is classified by the seed register
+    (:mod:`arcsec.studies.framework.register`); comparisons of calibration targets
+    become ``fitted``
     (:mod:`arcsec.studies.calibration_targets`). When a parameter file in use is
     not the seed's own, the comparisons are dropped with one note: the tables
     then describe the user's system and have no seed to compare with.
@@ -84,6 +86,7 @@ def _labelled(result: StudyResult) -> StudyResult:
     result.param_files = provenance.files_in_use()
     relabelled = []
     for c in result.comparisons:
+        c = register.classified(result.name, c)
         why = calibration_targets.fitted_reason(result.name, c.item)
         relabelled.append(c.as_fitted(why) if why else c)
     result.comparisons = relabelled

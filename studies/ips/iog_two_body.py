@@ -138,7 +138,8 @@ def run(config: Config) -> StudyResult:
 
     _, lam = _abscissa(model, loop)
     for seed, label in ((0.0184 + 1.621j, "unstable pair"), (-2.0 + 0j, "real root"),
-                        (-0.0189 + 0.596j, "set-1 pair"), (-4.325 + 7.874j, "set-1 pair")):
+                        (-0.0189 + 0.596j, "set-1 slow pair"),
+                        (-4.325 + 7.874j, "set-1 fast pair")):
         nearest = lam[np.argmin(np.abs(lam - seed))]
         for part, s, o in (("Re", seed.real, nearest.real), ("Im", seed.imag, nearest.imag)):
             if s == 0:

@@ -1,0 +1,90 @@
+"""The seed register: what each seed comparison is, with its tolerance and why.
+
+``studies/seed_register.toml`` holds one entry per comparison the studies make
+on the seed's own files (study, item): its *kind* (reproduced, fitted,
+consistency, derived reference, deviates, not reproducible), a tolerance
+justified by the seed's printed precision with that justification
+(``tolerance_basis``), the reason for the kind (``why``) and, where the
+study's own explanation was refuted, a ``note`` that replaces it. The runner
+passes every comparison through :func:`classified`, so the classification
+lives in one reviewed data file, not in the studies.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import tomllib
+from pathlib import Path
+
+from .base import (
+    CONSISTENCY,
+    DERIVED,
+    DEVIATES,
+    FITTED,
+    NOT_REPRODUCIBLE,
+    REPRODUCED,
+    UNEXPLAINED,
+    SeedComparison,
+)
+
+REGISTER_FILE = Path(__file__).resolve().parents[1] / "seed_register.toml"
+#: Kinds whose value is not a prediction: never counted as reproduced.
+NOT_PREDICTIONS = (FITTED, CONSISTENCY, DERIVED)
+
+
+@dataclasses.dataclass(frozen=True)
+class Entry:
+    """One register entry (see the module docstring); ``tolerance`` is relative."""
+
+    study: str
+    item: str
+    kind: str
+    tolerance: float
+    tolerance_basis: str
+    why: str
+    note: str = ""
+
+
+@functools.lru_cache(maxsize=1)
+def entries() -> dict[tuple[str, str], Entry]:
+    """(study, item) -> :class:`Entry`, read once from ``seed_register.toml``."""
+    data = tomllib.loads(REGISTER_FILE.read_text())
+    out = {}
+    for raw in data["comparison"]:
+        entry = Entry(**raw)
+        key = (entry.study, entry.item)
+        if key in out:
+            raise ValueError(f"{REGISTER_FILE}: duplicate entry {key}")
+        out[key] = entry
+    return out
+
+
+def classified(study: str, c: SeedComparison) -> SeedComparison:
+    """``c`` with the register's tolerance, basis and kind applied (unchanged if unlisted).
+
+    A fitted, consistency or derived-reference entry takes that status with its
+    reason as the note (a consistency or derived check outside its tolerance is
+    ``deviates (unexplained)``: the arithmetic disagrees). A prediction is
+    re-judged against the register's tolerance: within it ``reproduced``,
+    outside it the kind the register expects (deviates or not reproducible),
+    explained by the register's note or else the study's, and
+    ``deviates (unexplained)`` when neither explains it.
+    """
+    entry = entries().get((study, c.item))
+    if entry is None:
+        return c
+    within = c.seed != 0 and abs(c.ours - c.seed) <= entry.tolerance * abs(c.seed)
+    if entry.kind == FITTED:
+        status, note = FITTED, entry.note or entry.why
+    elif entry.kind in (CONSISTENCY, DERIVED):
+        status, note = (entry.kind, entry.note or entry.why) if within else (
+            UNEXPLAINED, f"{entry.kind} check failed: {entry.why}")
+    elif within:
+        status, note = REPRODUCED, ""
+    else:
+        note = entry.note or c.note
+        expected = entry.kind if entry.kind in (DEVIATES, NOT_REPRODUCIBLE) else DEVIATES
+        status = expected if note else UNEXPLAINED
+    return dataclasses.replace(c, tolerance=entry.tolerance, tolerance_basis=entry.tolerance_basis,
+                               status=status, note=note)
