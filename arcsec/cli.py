@@ -1,7 +1,11 @@
 """The ``arcsec`` command: ``list``, ``plant``, ``run`` and ``report``.
 
-Exit status: 0 on success, 2 on bad input (a parameter file, a key, a value),
-with one line naming the file, the key and the allowed range, and no traceback.
+Exit status: 0 on success, 1 when a study failed, 2 on bad input (a parameter
+file, a key, a value, a study setting, an output folder, a study name), with
+one line on standard error naming the input and the allowed form or range, and
+no traceback. With ``--json`` the error is also printed on standard output as
+``{"error", "file", "key", "allowed"}``. Every input is checked before any
+study runs.
 
 ``arcsec plant NAME --json`` prints a stable contract::
 
@@ -11,6 +15,9 @@ with one line naming the file, the key and the allowed range, and no traceback.
      "params": {key: {"value", "unit", "source"}}}   # SI values
 
 The keys of ``params`` are the dotted keys ``--set KEY=VALUE`` takes.
+
+The numerical libraries are imported only when a command runs, so ``--help``
+and ``--version`` answer at once.
 """
 
 from __future__ import annotations
@@ -20,27 +27,31 @@ import json
 import os
 import sys
 
-import numpy as np
+from studies.console import Parser, input_error, key_value_pairs, printable
 
-from plants.params import ParamError
-from plants.registry import PLANTS, plant_params
+from . import __version__
 
-ARCSEC_PER_RAD = 180 / np.pi * 3600
+EXAMPLES = """examples:
+  arcsec list
+  arcsec plant iog --set 'pointing.look_angle=65 deg'
+  arcsec plant sepb --json --set 'mass.m4=1488.1 lb'
+  arcsec run iog-look-angle --set bandwidth_hz=1.5 --set look_angles_deg=0,45,90
+  arcsec run iog-look-angle --help
+  arcsec run payload-sensitivity --workers 2 --set n_per_option=30
+  arcsec report --studies plant-checks,gain-functions
+"""
 
-
-def _overrides(pairs: list[str] | None) -> dict[str, str]:
-    out = {}
-    for item in pairs or []:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ParamError("--set", item, "expected KEY=VALUE, e.g. --set "
-                             "suspension_34.K='[125, 125, 125] N/m'")
-        out[key.strip()] = value.strip()
-    return out
+#: The ``--set`` example of each command (plants take parameters, studies settings).
+PLANT_SET_EXAMPLE = "'pointing.look_angle=65 deg'"
+RUN_SET_EXAMPLE = "bandwidth_hz=1.5"
 
 
 def plant_summary(name: str, params_file: str | None, overrides: dict[str, str]) -> dict:
     """The ``arcsec plant --json`` contract for one plant."""
+    import numpy as np
+
+    from plants.registry import PLANTS, plant_params
+
     params = plant_params(name, params_file, overrides)
     model = PLANTS[name].builder(params)
     A, _, _ = model.state_matrices()
@@ -63,39 +74,53 @@ def plant_summary(name: str, params_file: str | None, overrides: dict[str, str])
 
 
 def _print_plant(summary: dict) -> None:
+    import numpy as np
+
     s = summary
-    print(f"{s['name']}: {s['title']}")
-    print(f"  {len(s['states'])} states ({len(s['states']) // 2} coordinates), "
-          f"{s['n_free_modes']} free (zero-frequency) modes")
-    print(f"  inputs  ({len(s['inputs'])}): {', '.join(s['inputs'])}")
-    print(f"  outputs ({len(s['outputs'])}): {', '.join(s['outputs'])}")
-    print("\n  modes            freq (Hz)   damping   dominant body")
-    for m in s["modes"]:
-        print(f"                 {m['freq_hz']:10.4f}  {m['damping']:8.4f}   {m['dominant']}")
-    print("\n  parameters (SI)")
+    lines = [f"{s['name']}: {s['title']}",
+             f"  {len(s['states'])} states ({len(s['states']) // 2} coordinates), "
+             f"{s['n_free_modes']} free (zero-frequency) modes",
+             f"  inputs  ({len(s['inputs'])}): {', '.join(s['inputs'])}",
+             f"  outputs ({len(s['outputs'])}): {', '.join(s['outputs'])}",
+             "", "  modes            freq (Hz)   damping   dominant body"]
+    lines += [f"                 {m['freq_hz']:10.4f}  {m['damping']:8.4f}   {m['dominant']}"
+              for m in s["modes"]]
+    lines += ["", "  parameters (SI)"]
     width = max(len(k) for k in s["params"])
     for key, p in s["params"].items():
         value = p["value"]
         text = (np.array2string(np.asarray(value), precision=5, separator=", ")
                 if isinstance(value, list) else f"{value:.6g}")
         line = f"    {key:<{width}}  {text} {p['unit']}   [{p['source']}]"
-        print(line + (f"  -- {p['note']}" if p.get("note") else ""))
+        lines.append(line + (f"  -- {p['note']}" if p.get("note") else ""))
+    print("\n".join(printable(line) for line in lines))
 
 
 def _cmd_list(_args) -> int:
-    from studies.registry import STUDIES
+    from plants.registry import PLANTS
+    from studies.catalog import TITLES
 
     print("plants:")
     for entry in PLANTS.values():
         print(f"  {entry.name:<24} {entry.description}")
     print("studies:")
-    for name, module in STUDIES.items():
-        print(f"  {name:<24} {module.TITLE}")
+    for name, title in TITLES.items():
+        print(f"  {name:<24} {title}")
     return 0
 
 
 def _cmd_plant(args) -> int:
-    summary = plant_summary(args.name, args.params, _overrides(args.set))
+    import difflib
+
+    from plants.params import ParamError
+    from plants.registry import PLANTS
+
+    if args.name not in PLANTS:
+        close = difflib.get_close_matches(args.name, list(PLANTS), n=1)
+        raise ParamError("plant", args.name, "unknown plant" + (
+            f"; did you mean '{close[0]}'?" if close else ""), "one of " + ", ".join(PLANTS))
+    summary = plant_summary(args.name, args.params,
+                            key_value_pairs(args.set, example=PLANT_SET_EXAMPLE))
     if args.json:
         json.dump(summary, sys.stdout, indent=1, sort_keys=True)
         print()
@@ -105,81 +130,155 @@ def _cmd_plant(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from contextlib import nullcontext
-
-    from plants.registry import replacing_params
+    from plants.params import ParamError
     from studies.runner import run_and_print
 
-    sets = _overrides(args.set)
-    for option in ("executor", "scheduler", "workers"):
-        if getattr(args, option) is not None:
-            sets.setdefault(option, str(getattr(args, option)))
-    with replacing_params(args.params) if args.params else nullcontext():
-        return run_and_print(args.study, sets, args.out, args.json)
+    if args.study is None:
+        raise ParamError("arcsec run", None, "no study named",
+                         "a name from `arcsec run --help`")
+    options = {o: str(getattr(args, o)) for o in ("executor", "scheduler", "workers")
+               if getattr(args, o) is not None}
+    return run_and_print(args.study, key_value_pairs(args.set, example=RUN_SET_EXAMPLE),
+                         args.out, args.json, params=args.params, options=options,
+                         check_only=args.check)
 
 
 def _cmd_report(args) -> int:
     from reports.render import write_report
     from studies.registry import STUDIES
-    from studies.runner import run_named, write_outcome
+    from studies.runner import check_out_dir, check_study_names, run_named, save_outcome
 
-    names = args.studies.split(",") if args.studies else list(STUDIES)
+    names = check_study_names(args.studies.split(",")) if args.studies is not None else list(
+        STUDIES)
+    out = check_out_dir(args.out)
     outcomes = []
     for name in names:
         outcome = run_named(name, use_cache=True)
-        write_outcome(outcome, args.out)
+        save_outcome(outcome, out)
         status = "ok" if outcome.result is not None else f"FAILED: {outcome.error}"
-        print(f"  {name:<28} {status}")
+        print(printable(f"  {name:<28} {status}"))
         outcomes.append(outcome)
-    paths = write_report(outcomes, args.out)
+    paths = write_report(outcomes, out)
     print(f"wrote {paths['html']} and {paths['pdf']}")
     return 0
 
 
+class _LazyEpilog(Parser):
+    """A parser whose epilog is computed when help is shown (it may import the registry)."""
+
+    epilog_fn = None
+
+    def format_help(self) -> str:
+        if self.epilog_fn is not None:
+            self.epilog = self.epilog_fn()
+        return super().format_help()
+
+
+class _RunHelp(argparse.Action):
+    """``run --help`` lists the studies; ``run STUDY --help`` that study's settings."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help=None):  # noqa: A002 - argparse's keyword
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        study = getattr(namespace, "study", None)
+        if study is not None:
+            parser.epilog_fn = lambda: _study_settings_text(study)
+        parser.print_help()
+        parser.exit()
+
+
+def _plants_text() -> str:
+    from plants.registry import PLANTS
+
+    return "plants:\n" + "\n".join(f"  {e.name:<22} {e.description}" for e in PLANTS.values())
+
+
+def _studies_text() -> str:
+    from studies.catalog import TITLES
+
+    return ("studies (`arcsec run STUDY --help` lists a study's settings):\n"
+            + "\n".join(f"  {name:<24} {title}" for name, title in TITLES.items()))
+
+
+def _study_settings_text(study: str) -> str:
+    from plants.params import ParamError
+    from studies.console import settings_lines
+    from studies.registry import STUDIES
+    from studies.runner import check_study_names
+
+    try:
+        check_study_names([study])
+    except ParamError as exc:
+        return printable(str(exc)) + "\n\n" + _studies_text()
+    module = STUDIES[study]
+    return (f"{study}: {module.TITLE}\n\nsettings (--set KEY=VALUE):\n"
+            + "\n".join(settings_lines(module.Config)))
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="arcsec", description=__doc__.split("\n")[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    """The argument parser (light: it imports no numerical library)."""
+    parser = Parser(prog="arcsec", description="arcsec: control-design workbench for precision "
+                    "pointing (plants, studies, reports)", epilog=EXAMPLES,
+                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"arcsec {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_LazyEpilog)
     sub.add_parser("list", help="plants and studies, one line each").set_defaults(
         func=_cmd_list)
 
-    def common(p):
+    def common(p, set_help):
         p.add_argument("--params", metavar="FILE", help="parameter file (TOML) to use")
-        p.add_argument("--set", metavar="KEY=VALUE", action="append",
-                       help="override one parameter, e.g. --set 'pointing.look_angle=65 deg'")
-        p.add_argument("--json", action="store_true", help="machine-readable output")
+        p.add_argument("--set", metavar="KEY=VALUE", action="append", help=set_help)
+        p.add_argument("--json", action="store_true",
+                       help="machine-readable output (errors as a JSON object too)")
 
-    p = sub.add_parser("plant", help="states, signals, poles, modes and parameters of a plant")
-    p.add_argument("name", choices=sorted(PLANTS), metavar="NAME",
-                   help="one of: " + ", ".join(PLANTS))
-    common(p)
+    p = sub.add_parser("plant", help="states, signals, poles, modes and parameters of a plant",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.epilog_fn = _plants_text
+    p.add_argument("name", metavar="NAME", help="a plant (listed below)")
+    common(p, f"override one parameter, e.g. --set {PLANT_SET_EXAMPLE}")
     p.set_defaults(func=_cmd_plant)
-    q = sub.add_parser("run", help="run one study and write its JSON and CSV tables")
-    q.add_argument("study")
-    common(q)
+    q = sub.add_parser("run", help="run one study and write its JSON and CSV tables",
+                       add_help=False, formatter_class=argparse.RawDescriptionHelpFormatter)
+    q.epilog_fn = _studies_text
+    q.add_argument("-h", "--help", action=_RunHelp,
+                   help="show this help (with STUDY: that study's settings) and exit")
+    q.add_argument("study", nargs="?", metavar="STUDY", help="a study (listed below)")
+    common(q, f"change one study setting, e.g. --set {RUN_SET_EXAMPLE} "
+              "(`arcsec run STUDY --help` lists them)")
     q.add_argument("--out", default="out", help="output folder (default: out)")
-    q.add_argument("--executor", choices=("local", "dask", "serial"),
-                   help="sweep executor of studies that have one (default: local pool)")
+    q.add_argument("--executor", help="sweep executor of studies that have one: local "
+                   "(process pool, default), dask or serial")
     q.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
-    q.add_argument("--workers", type=int, help="number of sweep workers")
+    q.add_argument("--workers", help="number of sweep workers (0: one per core)")
+    q.add_argument("--check", action="store_true",
+                   help="check every input and exit without running the study")
     q.set_defaults(func=_cmd_run)
-    q = sub.add_parser("report", help="run the studies and write out/report.html and .pdf")
+    q = sub.add_parser("report", help="run the studies and write out/report.html and .pdf",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    q.epilog_fn = _studies_text
     q.add_argument("--out", default="out", help="output folder (default: out)")
-    q.add_argument("--studies", help="comma-separated subset of studies")
+    q.add_argument("--studies", help="comma-separated subset of studies (default: all)")
     q.set_defaults(func=_cmd_report)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
+    as_json = "--json" in argv
+    Parser.json_errors = as_json
+    args = parser.parse_args(argv)
+    from plants.params import ParamError
+
     try:
         return args.func(args)
     except BrokenPipeError:  # output piped into `head` and closed early
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the interpreter's flush
         return 0
-    except (ParamError, KeyError) as exc:
-        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-        print(f"arcsec: error: {msg}", file=sys.stderr)
-        return 2
+    except ParamError as exc:
+        return input_error(exc, as_json)
 
 
 if __name__ == "__main__":

@@ -14,7 +14,9 @@ triangle inequality is kept; it is reported with the value).
 Keys are dotted (``mass.m4``); they are what ``arcsec plant --set`` takes and
 what ``--json`` prints. Values are stored as SI floats (or numpy arrays).
 Every rule violation raises :class:`ParamError`, which names the file, the key
-and the allowed range.
+and the allowed range. Besides each key's own rule, every value must lie in the
+physically sane range of its dimension (:data:`plants.units.SANE_RANGES`), and
+a file must be a UTF-8 text file of at most :data:`MAX_FILE_BYTES`.
 """
 
 from __future__ import annotations
@@ -29,11 +31,30 @@ from pathlib import Path
 import numpy as np
 import pint
 
-from .units import DIMENSIONS, SI_UNITS, parse_quantity_text, to_si, ureg
+from .units import (
+    DIMENSIONS,
+    SI_UNITS,
+    QuantityTextError,
+    is_sane,
+    parse_quantity_text,
+    sane_range_text,
+    split_quantity,
+    to_si,
+    unit_dimensionality,
+)
+
+#: Largest parameter file read, in bytes.
+MAX_FILE_BYTES = 1_000_000
 
 
 class ParamError(ValueError):
-    """A parameter file or override breaks a rule; the message names file, key and range."""
+    """Bad input: a file, key or value breaks a rule; the message names file, key and range.
+
+    Used for every input a user types or points at (parameter files, ``--set``,
+    study settings, ``--out``, study names): ``file`` names the file or the
+    option, ``key`` the entry or setting (or ``None``), ``allowed`` the allowed
+    form or range.
+    """
 
     def __init__(self, file: str, key: str | None, problem: str, allowed: str | None = None):
         self.file, self.key, self.problem, self.allowed = file, key, problem, allowed
@@ -42,6 +63,11 @@ class ParamError(ValueError):
         if allowed:
             text += f" (allowed: {allowed})"
         super().__init__(text)
+
+    def to_json(self) -> dict:
+        """``{"error", "file", "key", "allowed"}``: the ``--json`` form of the error."""
+        return {"error": str(self), "file": self.file, "key": self.key,
+                "allowed": self.allowed}
 
 
 #: Value rules: name -> (predicate on the SI value, human-readable allowed range).
@@ -126,19 +152,11 @@ class ParamSet(Mapping):
             if key not in self.schema:
                 raise ParamError(origin, key, "unknown key" + _suggest(key, self.schema),
                                  "one of the keys `arcsec plant NAME` lists")
-            text = text.strip()
-            if text.startswith("["):
-                magnitude, unit = parse_quantity_text(text)
-                entry = {"value": _parse_list(origin, key, magnitude),
-                         "unit": unit or _file_unit(params[key].text), "source": origin}
-            else:
-                try:
-                    float(text)
-                    text = f"{text} {_file_unit(params[key].text)}".strip()
-                except ValueError:
-                    pass
-                entry = {"value": text, "source": origin}
-            params[key] = _validate_entry(origin, key, self.schema[key], entry)
+            spec, text = self.schema[key], text.strip()
+            if not _read_text(origin, key, spec, text)[1]:
+                # a bare number is read in the unit the file used for that key
+                text = f"{text} {_file_unit(params[key].text)}".strip()
+            params[key] = _validate_entry(origin, key, spec, {"value": text, "source": origin})
         _check_relations(origin, self.kind, params)
         return replace(self, params=params)
 
@@ -148,11 +166,22 @@ def _file_unit(text: str) -> str:
     return parse_quantity_text(text)[1]
 
 
-def _parse_list(file: str, key: str, text: str) -> list:
+def _read_text(file: str, key: str, spec: Spec, text: str) -> tuple[object, str]:
+    """(magnitude as float or list, unit text) of quantity text, or a ParamError."""
     try:
-        return [float(x) for x in text.strip("[]").split(",")]
-    except ValueError:
-        raise ParamError(file, key, f"cannot read {text!r} as a list of numbers") from None
+        return split_quantity(text)
+    except QuantityTextError as exc:
+        raise ParamError(file, key, f"cannot read a quantity from {_shown(text)} ({exc})",
+                         spec.allowed()) from None
+
+
+def _shown(text: str) -> str:
+    """Text as quoted in a message, cut to 60 characters."""
+    return repr(text if len(text) <= 60 else text[:57] + "...")
+
+
+def _is_number(x) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
 
 
 def _suggest(key: str, valid) -> str:
@@ -167,24 +196,28 @@ def _unknown_key_message(key: str, valid) -> str:
 def _split(file: str, key: str, spec: Spec, entry: dict) -> tuple[object, str]:
     """Return (magnitude as float or list, unit text) of an entry's value."""
     raw = entry["value"]
-    if isinstance(raw, int | float | list):
-        return raw, entry.get("unit", "")
+    unit = entry.get("unit", "")
+    if not isinstance(unit, str):
+        raise ParamError(file, key, f"'unit' must be text, got {type(unit).__name__}",
+                         spec.allowed())
+    if _is_number(raw) or (isinstance(raw, list) and raw and all(
+            _is_number(x) or (isinstance(x, list) and x and all(map(_is_number, x)))
+            for x in raw)):
+        return raw, unit
     if not isinstance(raw, str):
-        raise ParamError(file, key, f"'value' must be text or numbers, got {type(raw).__name__}")
+        raise ParamError(file, key, f"'value' must be a number, a list of numbers or text "
+                         f"with a unit, got {_type_name(raw)}", spec.allowed())
     if "unit" in entry:
         raise ParamError(file, key, "give the unit either inside 'value' or as 'unit', not both")
-    if raw.strip().startswith("["):
-        mag_text, unit = parse_quantity_text(raw)
-        return _parse_list(file, key, mag_text), unit
-    try:
-        q = ureg.Quantity(raw)
-    except (pint.UndefinedUnitError, pint.errors.DefinitionSyntaxError, ValueError,
-            TypeError, AttributeError) as exc:
-        raise ParamError(file, key, f"cannot read a quantity from {raw!r} ({exc})",
-                         spec.allowed()) from None
-    if not isinstance(q, pint.Quantity):
-        return float(q), ""
-    return float(q.magnitude), "" if q.unitless else f"{q.units:C}"
+    return _read_text(file, key, spec, raw)
+
+
+def _type_name(raw) -> str:
+    if isinstance(raw, bool):
+        return f"the boolean {str(raw).lower()}"
+    if isinstance(raw, list):
+        return "a list that is not all numbers" if raw else "an empty list"
+    return type(raw).__name__
 
 
 def _magnitude(file: str, key: str, spec: Spec, entry: dict):
@@ -192,8 +225,9 @@ def _magnitude(file: str, key: str, spec: Spec, entry: dict):
     mag, unit = _split(file, key, spec, entry)
     try:
         arr = np.asarray(mag, dtype=float)
-    except (TypeError, ValueError):
-        raise ParamError(file, key, f"cannot read numbers from {mag!r}", spec.allowed()) from None
+    except (TypeError, ValueError, OverflowError):
+        raise ParamError(file, key, f"cannot read numbers from {_shown(str(mag))}",
+                         spec.allowed()) from None
     if not np.all(np.isfinite(arr)):
         raise ParamError(file, key, f"value {entry['value']!r} is not finite (NaN or inf)",
                          spec.allowed())
@@ -202,15 +236,26 @@ def _magnitude(file: str, key: str, spec: Spec, entry: dict):
         raise ParamError(file, key, f"expected {spec.allowed().split(' in ')[0]}, "
                          f"got shape {arr.shape or 'scalar'}", spec.allowed())
     try:
+        got = unit_dimensionality(unit)
         si = to_si(arr, unit, spec.dimension)
+    except QuantityTextError as exc:
+        raise ParamError(file, key, str(exc), spec.allowed()) from None
     except pint.DimensionalityError:
-        got = ureg.parse_units(unit).dimensionality if unit else "dimensionless"
         raise ParamError(file, key, f"unit '{unit or '(none)'}' has dimension {got}, expected "
                          f"{spec.dimension} (e.g. {DIMENSIONS[spec.dimension] or '1'})",
                          spec.allowed()) from None
-    except (pint.UndefinedUnitError, AttributeError, ValueError, TypeError) as exc:
-        raise ParamError(file, key, f"unknown unit '{unit}' ({exc})", spec.allowed()) from None
-    return float(si) if arr.ndim == 0 else np.asarray(si, dtype=float)
+    si = np.asarray(si, dtype=float)
+    if not np.all(np.isfinite(si)) or not all(is_sane(v, spec.dimension) for v in si.flat):
+        raise ParamError(file, key, f"value {_entry_text(entry)} is outside the physically "
+                         f"sane range of {spec.dimension}", sane_range_text(spec.dimension))
+    return float(si) if arr.ndim == 0 else si
+
+
+def _entry_text(entry: dict) -> str:
+    """An entry's value as the user wrote it (cut to 60 characters)."""
+    raw = entry["value"]
+    text = raw if isinstance(raw, str) else f"{raw} {entry.get('unit', '')}".strip()
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _check_inertia(file: str, key: str, spec: Spec, value: np.ndarray,
@@ -244,9 +289,8 @@ def _validate_entry(file: str, key: str, spec: Spec, entry) -> Param:
     ok = _RULES[spec.rule][0]
     checked = np.diag(value) if np.ndim(value) == 2 else np.ravel(value)
     if not np.all([ok(v) for v in checked]):
-        shown = entry["value"] if isinstance(entry["value"], str) else (
-            f"{entry['value']} {entry.get('unit', '')}".strip())
-        raise ParamError(file, key, f"value {shown} is out of range", spec.allowed())
+        raise ParamError(file, key, f"value {_entry_text(entry)} is out of range",
+                         spec.allowed())
     if spec.shape == "inertia":
         value = _check_inertia(file, key, spec, value, bool(entry.get("waive_triangle")))
     text = entry["value"] if isinstance(entry["value"], str) else (
@@ -284,14 +328,39 @@ def _check_relations(file: str, kind: str, params: dict[str, Param]) -> None:
                 raise ParamError(file, key, text, description)
 
 
+def read_text_file(path: Path, allowed: str) -> str:
+    """The text of a UTF-8 file of at most :data:`MAX_FILE_BYTES`, or a ParamError naming it."""
+    file = str(path)
+    try:
+        if not path.exists():
+            raise ParamError(file, None, "file not found", allowed)
+        if path.is_dir():
+            raise ParamError(file, None, "is a directory, not a file", allowed)
+        if not path.is_file():
+            raise ParamError(file, None, "is not a regular file", allowed)
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise ParamError(file, None, f"file of {path.stat().st_size} bytes is too large "
+                             f"(at most {MAX_FILE_BYTES})", allowed)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ParamError(file, None, f"cannot read the file ({exc.strerror or exc})",
+                         allowed) from None
+    if b"\0" in data:
+        raise ParamError(file, None, "is a binary file (it contains NUL bytes)", allowed)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ParamError(file, None, f"is not UTF-8 text (byte 0x{data[exc.start]:02x} on "
+                         f"line {line})", allowed) from None
+
+
 def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> ParamSet:
     """Read and validate a parameter file against the schema of its ``meta.kind``."""
     path = Path(path)
     file = str(path)
     try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParamError(file, None, "file not found") from None
+        raw = tomllib.loads(read_text_file(path, "a parameter file (TOML, UTF-8)"))
     except tomllib.TOMLDecodeError as exc:
         raise ParamError(file, None, f"malformed TOML: {exc}") from None
     meta = raw.pop("meta", None)
@@ -299,8 +368,8 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
         raise ParamError(file, "meta.kind", "missing [meta] table with a 'kind'",
                          ", ".join(sorted(schemas)))
     kind = meta["kind"]
-    if kind not in schemas:
-        raise ParamError(file, "meta.kind", f"unknown kind '{kind}'" + _suggest(kind, schemas),
+    if not isinstance(kind, str) or kind not in schemas:
+        raise ParamError(file, "meta.kind", f"unknown kind {kind!r}" + _suggest(str(kind), schemas),
                          ", ".join(sorted(schemas)))
     schema = schemas[kind]
     entries: dict[str, object] = {}

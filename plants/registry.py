@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .ips import build_floated_pallet, build_gimbal_system
 from .leveling import JOINTS, LEVELING_SCHEMA, Pendulum, build_leveling
-from .params import ParamSet, load_params
+from .params import ParamError, ParamSet, load_params
 from .schema import SCHEMAS as _BASE_SCHEMAS
 from .second_order import SecondOrderModel
 from .slewing_linear import build_slewing_linear
@@ -94,6 +94,10 @@ def plant_params(name: str, params_file: str | Path | None = None,
     """Load (and override) the parameters of a registered plant."""
     entry = get_entry(name)
     p = load_params(params_file or _default_file(entry), SCHEMAS)
+    expected = load_params(entry.params_file, SCHEMAS).kind
+    if p.kind != expected:
+        raise ParamError(p.path, "meta.kind", f"kind '{p.kind}' does not fit plant '{name}'",
+                         f"a file of kind '{expected}'")
     return p.with_overrides(overrides) if overrides else p
 
 

@@ -3,9 +3,20 @@
 Parameter files carry quantities as text (``"2.5e3 N/m"``, ``"1.26 in"``,
 ``"65 deg"``). Inside arcsec every number is an SI float (angles in rad,
 frequencies in Hz, which pint treats as 1/s).
+
+Quantity text is read strictly: the magnitude must be a plain decimal number
+(or a bracketed list of them) of at most :data:`MAX_NUMBER_CHARS` characters,
+and the unit a plain unit expression of at most :data:`MAX_UNIT_CHARS`. pint
+never evaluates the text as an expression, so ``"10**400 kg"``, a bare ``"kg"``
+or a 100,000-digit number are refused at once instead of overflowing, becoming
+1 kg or hanging the parser. Dimensionless units (``percent``, ``ppm``) are
+converted to their value: ``"0.7 percent"`` is 0.007.
 """
 
 from __future__ import annotations
+
+import math
+import re
 
 import pint
 
@@ -63,6 +74,127 @@ SI_UNITS: dict[str, str] = {
 }
 
 
+#: Physically sane magnitudes per dimension, in SI: a nonzero value must have
+#: ``lo <= |value| <= hi``. They are far wider than any pointing system needs and
+#: exist to refuse nonsense such as a 1e300 kg mass or a 1e-300 N/m spring.
+SANE_RANGES: dict[str, tuple[float, float]] = {
+    "mass": (1e-6, 1e9),
+    "inertia": (1e-9, 1e12),
+    "length": (1e-9, 1e6),
+    "angle": (0.0, 4 * math.pi),
+    "frequency": (1e-9, 1e9),
+    "dimensionless": (0.0, 1e9),
+    "stiffness": (1e-9, 1e15),
+    "damping": (1e-12, 1e12),
+    "rot_stiffness": (1e-9, 1e15),
+    "rot_damping": (1e-12, 1e12),
+    "stiffness_per_hz2": (1e-12, 1e15),
+    "damping_per_hz": (1e-12, 1e12),
+    "rot_stiffness_per_hz2": (1e-12, 1e15),
+    "rot_damping_per_hz": (1e-12, 1e12),
+    "rate_gain": (1e-12, 1e15),
+    "position_gain": (1e-12, 1e15),
+    "integral_gain": (1e-12, 1e15),
+    "force": (1e-9, 1e9),
+    "torque": (1e-9, 1e9),
+    "time": (1e-9, 1e9),
+    "rate": (1e-12, 1e6),
+}
+
+#: Longest number text read (digits, sign, point and exponent).
+MAX_NUMBER_CHARS = 40
+#: Longest unit text read.
+MAX_UNIT_CHARS = 64
+#: Longest quantity text read (a list of numbers and its unit).
+MAX_TEXT_CHARS = 4096
+#: Most numbers in one bracketed list.
+MAX_LIST_ITEMS = 64
+
+_NUMBER = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|infinity|inf)",
+                     re.IGNORECASE)
+_UNIT = re.compile(r"[A-Za-z_%\u00b5\u00b0][A-Za-z0-9_%\u00b5\u00b0 */^().-]*")
+
+
+class QuantityTextError(ValueError):
+    """Quantity text that is not a number (or list) followed by a unit; the message says why."""
+
+
+def sane_range_text(dimension: str) -> str:
+    """The sane range of ``dimension`` in words, e.g. ``"|value| 1e-06 to 1e+09 kg, or 0"``."""
+    lo, hi = SANE_RANGES[dimension]
+    unit = SI_UNITS[dimension] or "(dimensionless)"
+    if dimension == "angle":
+        return "|value| up to 720 deg"
+    return (f"|value| {lo:.0e} to {hi:.0e} {unit}, or 0" if lo > 0
+            else f"|value| up to {hi:.0e} {unit}")
+
+
+def is_sane(si_value: float, dimension: str) -> bool:
+    """Whether an SI value lies in the sane range of its dimension (0 always does)."""
+    lo, hi = SANE_RANGES[dimension]
+    return si_value == 0 or lo <= abs(si_value) <= hi
+
+
+def parse_number(text: str) -> float:
+    """A plain decimal number (``"2.5e3"``, ``"-1"``, ``"nan"``) as a float; nothing else."""
+    text = text.strip()
+    if len(text) > MAX_NUMBER_CHARS:
+        raise QuantityTextError(f"number text of {len(text)} characters is too long "
+                                f"(at most {MAX_NUMBER_CHARS})")
+    if not _NUMBER.fullmatch(text):
+        raise QuantityTextError(f"{text!r} is not a number")
+    return float(text)
+
+
+def parse_number_list(text: str) -> list[float]:
+    """``"[1, 2.5, 3e2]"`` as a list of floats (brackets required, at least one number)."""
+    text = text.strip()
+    if not (text.startswith("[") and text.endswith("]")):
+        raise QuantityTextError(f"unclosed '[' in {text[:40]!r}")
+    items = text[1:-1].split(",")
+    if len(items) > MAX_LIST_ITEMS:
+        raise QuantityTextError(f"list of {len(items)} items is too long (at most "
+                                f"{MAX_LIST_ITEMS})")
+    if items and not items[-1].strip():
+        items = items[:-1]  # a trailing comma
+    if not items:
+        raise QuantityTextError("empty list")
+    return [parse_number(x) for x in items]
+
+
+def parse_unit(text: str) -> pint.Unit:
+    """A unit expression such as ``"N*m/rad"`` or ``"percent"``; ``""`` is dimensionless."""
+    text = text.strip()
+    if not text:
+        return ureg.dimensionless
+    if len(text) > MAX_UNIT_CHARS:
+        raise QuantityTextError(f"unit text of {len(text)} characters is too long "
+                                f"(at most {MAX_UNIT_CHARS})")
+    if not _UNIT.fullmatch(text):
+        raise QuantityTextError(f"{text!r} is not a unit")
+    try:
+        unit = ureg.parse_units(text)
+    except pint.UndefinedUnitError as exc:
+        raise QuantityTextError(f"unknown unit {text!r} ({exc})") from None
+    except Exception:  # noqa: BLE001 - pint raises many types on malformed expressions
+        raise QuantityTextError(f"{text!r} is not a unit") from None
+    return unit
+
+
+def split_quantity(text: str) -> tuple[float | list[float], str]:
+    """``"72496 kg"`` -> ``(72496.0, "kg")``; ``"[1, 2] m"`` -> ``([1.0, 2.0], "m")``.
+
+    The unit may be empty. Raises :class:`QuantityTextError` on anything else,
+    including a bare unit (``"kg"``) and an unclosed bracket.
+    """
+    mag_text, unit = parse_quantity_text(text)
+    magnitude = (parse_number_list(mag_text) if mag_text.startswith("[")
+                 else parse_number(mag_text))
+    if unit:
+        parse_unit(unit)
+    return magnitude, unit
+
+
 def to_si(magnitude, unit: str, dimension: str) -> float:
     """Convert ``magnitude`` given in ``unit`` to the SI unit of ``dimension``.
 
@@ -73,13 +205,30 @@ def to_si(magnitude, unit: str, dimension: str) -> float:
     return q.to(SI_UNITS[dimension] or ureg.dimensionless).magnitude
 
 
+def unit_dimensionality(unit: str) -> str:
+    """The dimensionality of unit text, for messages (``"[length]"``)."""
+    return str(parse_unit(unit).dimensionality) if unit else "dimensionless"
+
+
 def parse_quantity_text(text: str) -> tuple[str, str]:
-    """Split ``"72496 kg"`` into magnitude text and unit text (unit may be empty)."""
+    """Split ``"72496 kg"`` (or ``"-1kg"``, ``"[1, 2] m"``) into magnitude and unit text.
+
+    The unit may be empty. Raises :class:`QuantityTextError` for empty or overlong
+    text and an unclosed bracket.
+    """
     text = text.strip()
+    if not text:
+        raise QuantityTextError("empty value")
+    if len(text) > MAX_TEXT_CHARS:
+        raise QuantityTextError(f"value text of {len(text)} characters is too long "
+                                f"(at most {MAX_TEXT_CHARS})")
     if text.startswith("["):
         close = text.find("]")
         if close < 0:
-            raise ValueError(f"unclosed '[' in {text!r}")
+            raise QuantityTextError(f"unclosed '[' in {text[:40]!r}")
         return text[: close + 1], text[close + 1 :].strip()
-    parts = text.split(None, 1)
-    return parts[0], (parts[1].strip() if len(parts) > 1 else "")
+    number = _NUMBER.match(text)
+    if number is None:
+        parts = text.split(None, 1)
+        return parts[0], (parts[1].strip() if len(parts) > 1 else "")
+    return number.group(), text[number.end():].strip()

@@ -104,9 +104,19 @@ def config_dict(config) -> dict:
     return dataclasses.asdict(config)
 
 
-def apply_sets(config, sets: dict[str, str]):
-    """Return ``config`` with ``{field: text}`` overrides parsed to each field's type."""
+def apply_sets(config, sets: dict[str, str], origin: str = "--set"):
+    """Return ``config`` with ``{field: text}`` overrides read by each field's annotation.
+
+    Text is read as :mod:`studies.settings` describes, within the field's range;
+    an unknown name or bad text raises :class:`plants.params.ParamError` naming
+    ``origin`` (the option the text came from), the setting and the allowed form.
+    """
+    from plants.params import ParamError
+
+    from .settings import parse_setting, type_hints
+
     fields = {f.name: f for f in dataclasses.fields(config)}
+    hints = type_hints(type(config))
     changes = {}
     for key, text in sets.items():
         if key not in fields:
@@ -114,8 +124,7 @@ def apply_sets(config, sets: dict[str, str]):
 
             close = difflib.get_close_matches(key, list(fields), n=1)
             hint = f"; did you mean '{close[0]}'?" if close else ""
-            raise KeyError(f"unknown study setting '{key}'{hint} (have: {', '.join(fields)})")
-        current = getattr(config, key)
-        changes[key] = type(current)(text) if not isinstance(current, tuple) else tuple(
-            type(current[0])(x) for x in text.strip("()[]").split(",") if x.strip())
+            raise ParamError(origin, key, f"unknown study setting{hint}",
+                             ", ".join(fields) if fields else "this study has no settings")
+        changes[key] = parse_setting(fields[key], hints[key], text, origin)
     return dataclasses.replace(config, **changes)

@@ -16,6 +16,8 @@ from .base import SeedComparison, StudyResult, config_dict
 NAME = "gain-functions"
 TITLE = "Gain functions K_R = 4.74 J f, K_P = 8.41 J f^2, K_I = 6.64 J f^3 (Table 2-4)"
 REPRODUCES = ("seed000:H11", "seed000:Table 2-4", "seed000:Table 2-5")
+#: The loop bandwidth of the Table 2-5 gains (Hz): they are compared only at it.
+TABLE_2_5_BANDWIDTH_HZ = 2.0
 
 
 @dataclass(frozen=True)
@@ -40,12 +42,16 @@ def run(config: Config) -> StudyResult:
                                  ("K_I", p["control.K_I"][i], g.K_I)):
             rows.append({"axis": axis, "gain": name, "J_kgm2": J, "table_2_5": seed,
                          "table_2_4": ours, "rel_dev": ours / seed - 1})
-            result.comparisons.append(SeedComparison(
-                f"Table 2-5 {name}{axis} (baseline, {f:g} Hz)", seed, ours, "SI", 3e-3,
-                "Table 2-5 (L2585-2663)"))
-    result.add_table("table_2_5", "Table 2-5 IOG gains against the Table 2-4 functions "
-                     "(J = J5 + J6, SI units: N m s/rad, N m/rad, N m/(rad s))",
-                     pd.DataFrame(rows))
+            if f == TABLE_2_5_BANDWIDTH_HZ:
+                result.comparisons.append(SeedComparison(
+                    f"Table 2-5 {name}{axis} (baseline, {f:g} Hz)", seed, ours, "SI", 3e-3,
+                    "Table 2-5 (L2585-2663)"))
+    result.add_table("table_2_5", f"Table 2-5 IOG gains ({TABLE_2_5_BANDWIDTH_HZ:g} Hz) against "
+                     f"the Table 2-4 functions at {f:g} Hz (J = J5 + J6, SI units: N m s/rad, "
+                     "N m/rad, N m/(rad s))", pd.DataFrame(rows))
+    if f != TABLE_2_5_BANDWIDTH_HZ:
+        result.notes.append(f"At {f:g} Hz the gains are not compared with Table 2-5, which "
+                            f"lists them for {TABLE_2_5_BANDWIDTH_HZ:g} Hz.")
     g = table_gains(1.0, 1.0)
     poles = np.roots([1.0, g.K_R, g.K_P, g.K_I])
     result.add_table("poles", "Rigid-axis closed-loop poles per Hz of bandwidth "

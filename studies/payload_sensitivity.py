@@ -30,6 +30,7 @@ import json
 import sys
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import pandas as pd
@@ -74,21 +75,21 @@ class Config:
     n_per_option: int = 300
     seed: int = 0
     chunk_size: int = 10
-    executor: str = "local"
+    executor: Literal["local", "dask", "serial"] = "local"
     scheduler: str = ""
     workers: int = 0
     store_dir: str = ""
     iog_bandwidth_hz: float = 2.0
     sepb_bandwidth_hz: float = 1.0
     fp_bandwidth_hz: float = 1.0
-    mass_kg: tuple[float, ...] = (500.0, 5000.0)
-    extent_m: tuple[float, ...] = (0.3, 1.2)
-    iog_offset_m: tuple[float, ...] = (1.0, 3.0)
-    sepb_offset_m: tuple[float, ...] = (0.005, 0.1)
-    fp_offset_m: tuple[float, ...] = (1.0, 3.0)
-    interface_hz: tuple[float, ...] = (2.0, 20.0)
-    look_angle_deg: tuple[float, ...] = (0.0, 90.0)
-    neutral_search_hz: tuple[float, ...] = (0.2, 100.0)
+    mass_kg: tuple[float, float] = (500.0, 5000.0)
+    extent_m: tuple[float, float] = (0.3, 1.2)
+    iog_offset_m: tuple[float, float] = (1.0, 3.0)
+    sepb_offset_m: tuple[float, float] = (0.005, 0.1)
+    fp_offset_m: tuple[float, float] = (1.0, 3.0)
+    interface_hz: tuple[float, float] = (2.0, 20.0)
+    look_angle_deg: tuple[float, float] = (0.0, 90.0)
+    neutral_search_hz: tuple[float, float] = (0.2, 100.0)
     requirement_arcsec: float = 1.0
 
 

@@ -15,16 +15,22 @@ simply reused.
 
 from __future__ import annotations
 
+import argparse
 import contextvars
+import dataclasses
 import json
 import math
 import os
+import sys
 import tempfile
+import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from plants.params import ParamError
 
 from . import cache
 from .base import StudyResult, apply_sets, config_dict
@@ -129,36 +135,146 @@ def outcome_json(outcome: StudyOutcome) -> str:
 
 
 def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
-                  as_json: bool = False) -> int:
-    """Run one study, write its files, print its seed comparisons (or JSON); exit status."""
-    import sys
+                  as_json: bool = False, params: str | None = None,
+                  options: dict[str, str] | None = None, check_only: bool = False) -> int:
+    """Check every input, run one study, write its files and print its key results.
 
-    outcome = run_named(name, sets, use_cache=True)
-    path = write_outcome(outcome, Path(out_dir))
+    ``sets`` are ``--set`` study settings, ``options`` the executor options
+    (``{"workers": "4"}``, from ``--workers`` etc.), ``params`` a parameter file
+    that replaces the built-in file of its kind. All are checked before the
+    study runs; bad input raises :class:`plants.params.ParamError`. With
+    ``check_only`` it stops there (exit status 0). Otherwise it prints the
+    key table, the notes and the seed-comparison counts (or the JSON result)
+    and returns the exit status: 0, or 1 when the study failed.
+    """
+    from contextlib import nullcontext
+
+    from plants.registry import replacing_params
+
+    from .console import result_lines
+    from .progress import status
+
+    check_study_names([name])
+    folder = check_out_dir(out_dir)
+    sets = {**sets, **checked_options(name, options or {})}
+    apply_sets(STUDIES[name].Config(), sets)
+    with replacing_params(params) if params else nullcontext():
+        if check_only:
+            print(f"{name}: inputs ok")
+            return 0
+        status(f"{name}: running")
+        start = time.monotonic()
+        outcome = run_named(name, sets, use_cache=True)
+        status(f"{name}: {'finished' if outcome.result else 'failed'} in "
+               f"{time.monotonic() - start:.1f} s")
+    path = save_outcome(outcome, folder)
     if as_json:
         sys.stdout.write(outcome_json(outcome))
     elif outcome.result is not None:
-        for c in outcome.result.comparisons:
-            print(f"  {c.item:<58} seed {c.seed:>11.5g}  ours {c.ours:>11.5g}  "
-                  f"{c.rel_dev:+9.2e}  {c.status}")
-        print(f"wrote {path}")
+        lines = result_lines(outcome.result, str(folder / "{key}.csv"))
+        print("\n".join(lines + [f"wrote {path}"]))
     if outcome.error:
-        print(f"study '{name}' failed: {outcome.error}", file=sys.stderr)
+        from .console import printable
+
+        print(printable(f"study '{name}' failed: {outcome.error}"), file=sys.stderr)
         return 1
     return 0
 
 
-def main_for(name: str, argv: list[str] | None = None) -> int:
-    """``python -m studies.<module> [--set KEY=VALUE] [--json] [--out DIR]``, as ``arcsec run``."""
-    import argparse
+def save_outcome(outcome: StudyOutcome, folder: Path) -> Path:
+    """:func:`write_outcome`, with a failed write (disk full, read-only) as a ParamError."""
+    try:
+        return write_outcome(outcome, folder)
+    except OSError as exc:
+        raise ParamError("--out", str(folder), f"cannot write the results "
+                         f"({exc.strerror or exc})", "a writable folder") from None
 
-    parser = argparse.ArgumentParser(prog=f"python -m studies ({name})")
-    parser.add_argument("--set", action="append", metavar="KEY=VALUE", default=[])
-    parser.add_argument("--json", action="store_true")
-    parser.add_argument("--out", default="out")
+
+#: Folders no results may be written under.
+_SYSTEM_DIRS = (Path("/proc"), Path("/sys"), Path("/dev"))
+
+
+def check_out_dir(out_dir: str | Path) -> Path:
+    """The output folder, created if need be; ParamError unless it is a writable folder."""
+    allowed = "a writable folder (created if missing)"
+    text = str(out_dir)
+    if not text.strip():
+        raise ParamError("--out", None, "empty folder name", allowed)
+    if "\0" in text:
+        raise ParamError("--out", None, "folder name contains a NUL byte", allowed)
+    folder = Path(out_dir)
+    resolved = folder.resolve()
+    if any(resolved == d or d in resolved.parents for d in _SYSTEM_DIRS):
+        raise ParamError("--out", text, "is under a system folder", allowed)
+    if folder.exists() and not folder.is_dir():
+        raise ParamError("--out", text, "is a file, not a folder", allowed)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ParamError("--out", text, f"cannot write there ({exc.strerror or exc})",
+                         allowed) from None
+    return folder
+
+
+def check_study_names(names: list[str]) -> list[str]:
+    """``names`` if all are registered studies (and there is one); ParamError otherwise."""
+    from .catalog import unknown_study_message
+
+    if not names or any(not n.strip() for n in names):
+        raise ParamError("--studies", None, "empty study name",
+                         "comma-separated names from `arcsec list`")
+    for n in names:
+        if n not in STUDIES:
+            raise ParamError("study", n, unknown_study_message(n), "a name from `arcsec list`")
+    return names
+
+
+def checked_options(name: str, options: dict[str, str]) -> dict[str, str]:
+    """Executor options (``executor``, ``scheduler``, ``workers``) checked against the study."""
+    config = STUDIES[name].Config()
+    fields = {f.name for f in dataclasses.fields(config)}
+    for option, text in options.items():
+        if option not in fields:
+            have = [n for n, m in STUDIES.items()
+                    if option in {f.name for f in dataclasses.fields(m.Config)}]
+            raise ParamError(f"--{option}", None, f"study '{name}' has no sweep executor",
+                             "studies with one: " + ", ".join(have))
+        apply_sets(config, {option: text}, origin=f"--{option}")
+    return dict(options)
+
+
+def main_for(name: str, argv: list[str] | None = None) -> int:
+    """``python -m studies.<module> [--set KEY=VALUE] [--params FILE] [--json] [--out DIR]``.
+
+    The same checks and output as ``arcsec run NAME``: bad input exits with
+    status 2 and one line (a JSON error object too under ``--json``).
+    """
+    from .console import Parser, input_error, key_value_pairs, settings_lines
+    from .settings import settings_help
+
+    parser = Parser(prog=f"python -m studies.{STUDIES[name].__name__.rsplit('.', 1)[-1]}",
+                    description=STUDIES[name].TITLE,
+                    epilog="settings (--set KEY=VALUE):\n" + "\n".join(
+                        settings_lines(STUDIES[name].Config)),
+                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--set", action="append", metavar="KEY=VALUE", default=[],
+                        help="change one study setting (listed below)")
+    parser.add_argument("--params", metavar="FILE",
+                        help="parameter file replacing the built-in file of its kind")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--out", default="out", help="output folder (default: out)")
+    argv = sys.argv[1:] if argv is None else argv
+    parser.json_errors = "--json" in argv
     args = parser.parse_args(argv)
-    sets = dict(item.split("=", 1) for item in args.set)
-    return run_and_print(name, sets, args.out, args.json)
+    try:
+        example = next((f"{n}={d.replace(' ', '')}" for n, _, d, _ in
+                        settings_help(STUDIES[name].Config)), "KEY=VALUE")
+        return run_and_print(name, key_value_pairs(args.set, example=example), args.out,
+                             args.json, params=args.params)
+    except ParamError as exc:
+        return input_error(exc, args.json, prog=parser.prog)
 
 
 def write_outcome(outcome: StudyOutcome, out_dir: Path) -> Path:
