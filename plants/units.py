@@ -110,8 +110,8 @@ MAX_TEXT_CHARS = 4096
 #: Most numbers in one bracketed list.
 MAX_LIST_ITEMS = 64
 
-_NUMBER = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|infinity|inf)",
-                     re.IGNORECASE)
+_NUMBER = re.compile(r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+                     r"|nan|infinity|inf)", re.IGNORECASE)
 _UNIT = re.compile(r"[A-Za-z_%\u00b5\u00b0][A-Za-z0-9_%\u00b5\u00b0 */^().-]*")
 
 

@@ -66,7 +66,7 @@ class Parser(argparse.ArgumentParser):
 
 def key_value_pairs(pairs: list[str] | None, origin: str = "--set",
                     example: str = "KEY=VALUE") -> dict[str, str]:
-    """``["a=1", "b = 2 Hz"]`` -> ``{"a": "1", "b": "2 Hz"}``; ParamError on an item without ``=``."""
+    """``["a=1", "b = 2 Hz"]`` -> ``{"a": "1", "b": "2 Hz"}``; ParamError on an item without =."""
     from plants.params import ParamError
 
     out = {}

@@ -32,7 +32,7 @@ from plants.units import QuantityTextError, parse_number
 
 #: Longest setting text read.
 MAX_SETTING_CHARS = 4096
-_INT = re.compile(r"[+-]?\d{1,18}")
+_INT = re.compile(r"[+-]?[0-9]{1,18}")
 _TRUE = {"true", "yes", "on", "1"}
 _FALSE = {"false", "no", "off", "0"}
 

@@ -1,14 +1,23 @@
-"""The ``arcsec`` command: list, plant (text and the --json contract), and the stubs."""
+"""The ``arcsec`` command: list, plant (text and the --json contract), run's output and help."""
 
 from __future__ import annotations
 
 import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+from contextlib import nullcontext
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from arcsec.cli import main
 from plants.registry import PLANTS
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_list_names_every_plant(capsys):
@@ -61,6 +70,135 @@ def test_json_is_deterministic(capsys):
 
 
 def test_unknown_plant_is_rejected(capsys):
+    assert main(["plant", "iogg"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "did you mean 'iog'" in err
+
+
+def test_version(capsys):
+    from arcsec import __version__
+
     with pytest.raises(SystemExit) as exc:
-        main(["plant", "iogg"])
-    assert exc.value.code == 2
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"arcsec {__version__}"
+
+
+def test_help_imports_no_numerical_library():
+    """``arcsec --help`` answers without numpy, pandas, control or pint (measured: 0.2 s)."""
+    code = ("import sys\n"
+            "from arcsec.cli import main\n"
+            "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+            "heavy = {'numpy', 'pandas', 'control', 'pint', 'scipy', 'matplotlib'}\n"
+            "print(sorted(heavy & set(sys.modules)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env={**os.environ, "PYTHONPATH": str(ROOT)}).stdout
+    assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_run_help_lists_every_study(capsys):
+    from studies.catalog import TITLES
+
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for name, title in TITLES.items():
+        assert f"  {name}" in out and title in out
+
+
+def test_catalog_matches_the_registry():
+    from studies.catalog import TITLES
+    from studies.registry import STUDIES
+
+    assert list(TITLES) == list(STUDIES)
+    assert all(TITLES[name] == module.TITLE for name, module in STUDIES.items())
+
+
+def test_run_study_help_lists_its_settings(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "iog-look-angle", "--help"])
+    out = capsys.readouterr().out
+    assert "bandwidth_hz" in out and "float" in out and "default 2.0" in out
+    assert "look_angles_deg" in out and "tuple[float, ...]" in out
+    assert "default 0.0, 15.0, 30.0, 45.0, 55.0, 65.0, 75.0, 90.0" in out
+
+
+def test_help_examples_work(capsys, tmp_path, monkeypatch):
+    """Every example of ``arcsec --help``: plants run, studies are checked (``--check``)."""
+    from arcsec.cli import EXAMPLES
+    from studies.runner import check_study_names
+
+    monkeypatch.chdir(tmp_path)
+    lines = [line.strip() for line in EXAMPLES.splitlines()[1:] if line.strip()]
+    assert lines
+    for line in lines:
+        argv = shlex.split(line)[1:]
+        if argv[0] == "report":
+            assert check_study_names(argv[argv.index("--studies") + 1].split(","))
+        elif "--help" in argv:
+            with pytest.raises(SystemExit) as exc:
+                main(argv)
+            assert exc.value.code == 0, line
+        else:
+            assert main(argv + (["--check"] if argv[0] == "run" else [])) == 0, line
+        capsys.readouterr()
+
+
+def test_run_prints_the_key_table_notes_and_comparison_counts(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("ARCSEC_CACHE_DIR", str(tmp_path / "cache"))
+    assert main(["run", "gain-functions", "--out", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    result = json.loads((tmp_path / "gain-functions" / "result.json").read_text())
+    table = result["tables"]["table_2_5"]
+    assert table["caption"] in out  # the first table
+    assert any(line.split() == ["axis", "gain", "J", "(kg*m^2)", "table", "2", "5", "table",
+                                "2", "4", "rel", "dev"] for line in out)
+    first = table["rows"][0]
+    assert any(line.split()[:5] == [first[0], first[1], f"{first[2]:.4g}", f"{first[3]:.4g}",
+                                    f"{first[4]:.4g}"] for line in out)
+    assert any(result["notes"][0][:40] in line for line in out)
+    n = len(result["seed_comparisons"])
+    assert f"seed comparisons: {n} reproduced" in out
+    # progress: timestamped lines on standard error when it is not a terminal
+    assert re.search(r"^\d\d:\d\d:\d\d gain-functions: running$", captured.err, re.M)
+
+
+def test_progress_is_timestamped_lines_off_a_terminal(capsys):
+    from studies.progress import progress
+
+    assert list(progress(range(3), "look angles")) == [0, 1, 2]
+    err = capsys.readouterr().err.splitlines()
+    assert re.fullmatch(r"\d\d:\d\d:\d\d look angles: 0/3", err[0])
+    assert re.fullmatch(r"\d\d:\d\d:\d\d look angles: 3/3 done", err[-1])
+
+
+def test_progress_is_a_bar_on_a_terminal(monkeypatch):
+    from tqdm import tqdm
+
+    from studies import progress
+
+    monkeypatch.setattr(progress, "_on_terminal", lambda: True)
+    bar = progress.progress([1, 2], "x")
+    assert isinstance(bar, tqdm) and list(bar) == [1, 2]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--set", "foo"], "expected KEY=VALUE"),
+    (["--set", "bandwidth_hz=abc"], "bandwidth_hz"),
+    (["--out", "/proc/x"], "system folder"),
+    (["--bogus"], "unrecognized arguments"),
+])
+def test_python_m_entry_points_handle_bad_input(capsys, argv, needle):
+    from studies.runner import main_for
+
+    for extra in ([], ["--json"]):
+        with pytest.raises(SystemExit) if "--bogus" in argv else nullcontext() as exc:
+            rc = main_for("fp-pointing", argv + extra)
+        rc = exc.value.code if "--bogus" in argv else rc
+        out, err = capsys.readouterr()
+        assert rc == 2 and err.count("\n") == 1 and needle in err and "Traceback" not in err
+        assert err.startswith("python -m studies.fp_pointing: error: ")
+        if extra:
+            assert set(json.loads(out)) == {"error", "file", "key", "allowed"}
