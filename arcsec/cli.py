@@ -115,6 +115,8 @@ def _cmd_plant(args) -> int:
     from plants.params import ParamError
     from plants.registry import PLANTS
 
+    if args.params is not None and not args.params.strip():
+        raise ParamError("--params", None, "empty file name", "a parameter file (TOML)")
     if args.name not in PLANTS:
         close = difflib.get_close_matches(args.name, list(PLANTS), n=1)
         raise ParamError("plant", args.name, "unknown plant" + (

@@ -363,6 +363,9 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
         raw = tomllib.loads(read_text_file(path, "a parameter file (TOML, UTF-8)"))
     except tomllib.TOMLDecodeError as exc:
         raise ParamError(file, None, f"malformed TOML: {exc}") from None
+    except RecursionError:
+        raise ParamError(file, None, "malformed TOML: arrays or tables nested too deeply",
+                         "a parameter file (TOML, UTF-8)") from None
     meta = raw.pop("meta", None)
     if not isinstance(meta, dict) or "kind" not in meta:
         raise ParamError(file, "meta.kind", "missing [meta] table with a 'kind'",

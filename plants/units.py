@@ -112,7 +112,7 @@ MAX_LIST_ITEMS = 64
 
 _NUMBER = re.compile(r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
                      r"|nan|infinity|inf)", re.IGNORECASE)
-_UNIT = re.compile(r"[A-Za-z_%\u00b5\u00b0][A-Za-z0-9_%\u00b5\u00b0 */^().-]*")
+_UNIT = re.compile(r"[A-Za-z0-9_%\u00b5\u00b0(][A-Za-z0-9_%\u00b5\u00b0 */^().-]*")
 
 
 class QuantityTextError(ValueError):
@@ -146,12 +146,25 @@ def parse_number(text: str) -> float:
     return float(text)
 
 
-def parse_number_list(text: str) -> list[float]:
-    """``"[1, 2.5, 3e2]"`` as a list of floats (brackets required, at least one number)."""
+def parse_number_list(text: str, nested: bool = True) -> list:
+    """``"[1, 2.5, 3e2]"`` as a list of floats, ``"[[1, 0], [0, 1]]"`` as a list of rows.
+
+    Brackets are required, and each list holds at least one number; rows nest
+    one level at most.
+    """
     text = text.strip()
     if not (text.startswith("[") and text.endswith("]")):
         raise QuantityTextError(f"unclosed '[' in {text[:40]!r}")
-    items = text[1:-1].split(",")
+    inner = text[1:-1].strip()
+    if inner.startswith("["):
+        if not nested:
+            raise QuantityTextError("lists nest one level at most")
+        rows = _top_level_items(inner)
+        if len(rows) > MAX_LIST_ITEMS:
+            raise QuantityTextError(f"list of {len(rows)} rows is too long (at most "
+                                    f"{MAX_LIST_ITEMS})")
+        return [parse_number_list(row, nested=False) for row in rows]
+    items = inner.split(",")
     if len(items) > MAX_LIST_ITEMS:
         raise QuantityTextError(f"list of {len(items)} items is too long (at most "
                                 f"{MAX_LIST_ITEMS})")
@@ -160,6 +173,32 @@ def parse_number_list(text: str) -> list[float]:
     if not items:
         raise QuantityTextError("empty list")
     return [parse_number(x) for x in items]
+
+
+def _top_level_items(text: str) -> list[str]:
+    """``"[1, 2], [3, 4]"`` -> ``["[1, 2]", "[3, 4]"]`` (split at commas outside brackets)."""
+    items, depth, start = [], 0, 0
+    for i, ch in enumerate(text):
+        depth += {"[": 1, "]": -1}.get(ch, 0)
+        if depth < 0:
+            raise QuantityTextError(f"unmatched ']' in {text[:40]!r}")
+        if ch == "," and depth == 0:
+            items.append(text[start:i])
+            start = i + 1
+    items.append(text[start:])
+    if items and not items[-1].strip():
+        items = items[:-1]  # a trailing comma
+    return items
+
+
+def _closing_bracket(text: str) -> int:
+    """Index of the ``]`` that closes the ``[`` at ``text[0]``, or -1."""
+    depth = 0
+    for i, ch in enumerate(text):
+        depth += {"[": 1, "]": -1}.get(ch, 0)
+        if depth == 0:
+            return i
+    return -1
 
 
 def parse_unit(text: str) -> pint.Unit:
@@ -223,7 +262,7 @@ def parse_quantity_text(text: str) -> tuple[str, str]:
         raise QuantityTextError(f"value text of {len(text)} characters is too long "
                                 f"(at most {MAX_TEXT_CHARS})")
     if text.startswith("["):
-        close = text.find("]")
+        close = _closing_bracket(text)
         if close < 0:
             raise QuantityTextError(f"unclosed '[' in {text[:40]!r}")
         return text[: close + 1], text[close + 1 :].strip()

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -86,8 +86,9 @@ BRACKET = 1e-3  # relative step either side of an optimum for the certificate br
 class Config:
     decay_per_s: float = 1e-4
     bisection_rtol: float = 1e-5
-    rows: tuple[str, ...] = tuple(r.key for r in t41.ROWS if r.requirement == "neutral") + (
-        "fp-case1-1arcsec",)
+    rows: tuple[str, ...] = field(
+        default=tuple(r.key for r in t41.ROWS if r.requirement == "neutral") + (
+            "fp-case1-1arcsec",), metadata={"choices": tuple(t41.ROW)})
     joint_codesign: bool = True
     disk_margin_min: float = 0.5
     joint_bandwidth_hz: tuple[float, float] = (1.0, 4.0)

@@ -23,7 +23,7 @@ the elongation limit.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -33,6 +33,7 @@ from design.gains import PIDGains, table_gains
 from design.loops import Gyro, Torquer
 from design.slew_control import EigenaxisSlew, SlewController, TanhProfile
 from plants.registry import plant_params
+from plants.slewing_linear import TELESCOPES
 from plants.slewing_nonlinear import SlewingBodies, SlewingModel
 
 from .base import DEVIATES, REPRODUCED, SeedComparison, StudyResult, config_dict
@@ -62,9 +63,11 @@ class Config:
     and step cap (s); the elongation limit (m); the payload sweep (fractions along
     slewing -> baseline telescope, axis, loop bandwidth in Hz for Table 2-4 gains)."""
 
-    telescopes: tuple[str, ...] = ("slewing", "baseline")
-    profiles: tuple[int, ...] = (1, 2)
-    axes: tuple[str, ...] = ("-y", "45deg", "45deg-per-axis")
+    telescopes: tuple[str, ...] = field(default=("slewing", "baseline"),
+                                        metadata={"choices": TELESCOPES})
+    profiles: tuple[int, ...] = field(default=(1, 2), metadata={"choices": tuple(PROFILES)})
+    axes: tuple[str, ...] = field(default=("-y", "45deg", "45deg-per-axis"),
+                                  metadata={"choices": tuple(AXES)})
     window_s: float = 50.0
     window_dt_s: float = 0.25
     full_dt_s: float = 0.5
@@ -73,7 +76,7 @@ class Config:
     max_step_s: float = 0.05
     elongation_limit_m: float = 0.1016
     sweep_fractions: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
-    sweep_axis: str = "45deg"
+    sweep_axis: str = field(default="45deg", metadata={"choices": tuple(AXES)})
     sweep_bandwidth_hz: float = 2.0
 
 

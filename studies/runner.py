@@ -157,8 +157,10 @@ def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
     check_study_names([name])
     folder = check_out_dir(out_dir)
     sets = {**sets, **checked_options(name, options or {})}
-    apply_sets(STUDIES[name].Config(), sets)
-    with replacing_params(params) if params else nullcontext():
+    check_config(apply_sets(STUDIES[name].Config(), sets))
+    if params is not None and not params.strip():
+        raise ParamError("--params", None, "empty file name", "a parameter file (TOML)")
+    with replacing_params(params) if params is not None else nullcontext():
         if check_only:
             print(f"{name}: inputs ok")
             return 0
@@ -194,26 +196,27 @@ def save_outcome(outcome: StudyOutcome, folder: Path) -> Path:
 _SYSTEM_DIRS = (Path("/proc"), Path("/sys"), Path("/dev"))
 
 
-def check_out_dir(out_dir: str | Path) -> Path:
+def check_out_dir(out_dir: str | Path, origin: str = "--out") -> Path:
     """The output folder, created if need be; ParamError unless it is a writable folder."""
     allowed = "a writable folder (created if missing)"
     text = str(out_dir)
     if not text.strip():
-        raise ParamError("--out", None, "empty folder name", allowed)
+        raise ParamError(origin, None, "empty folder name", allowed)
     if "\0" in text:
-        raise ParamError("--out", None, "folder name contains a NUL byte", allowed)
+        raise ParamError(origin, None, "folder name contains a NUL byte", allowed)
+    shown = text if len(text) <= 80 else text[:77] + "..."
     folder = Path(out_dir)
-    resolved = folder.resolve()
-    if any(resolved == d or d in resolved.parents for d in _SYSTEM_DIRS):
-        raise ParamError("--out", text, "is under a system folder", allowed)
-    if folder.exists() and not folder.is_dir():
-        raise ParamError("--out", text, "is a file, not a folder", allowed)
     try:
+        resolved = folder.resolve()
+        if any(resolved == d or d in resolved.parents for d in _SYSTEM_DIRS):
+            raise ParamError(origin, shown, "is under a system folder", allowed)
+        if folder.exists() and not folder.is_dir():
+            raise ParamError(origin, shown, "is a file, not a folder", allowed)
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as exc:
-        raise ParamError("--out", text, f"cannot write there ({exc.strerror or exc})",
+        raise ParamError(origin, shown, f"cannot write there ({exc.strerror or exc})",
                          allowed) from None
     return folder
 
@@ -243,6 +246,17 @@ def checked_options(name: str, options: dict[str, str]) -> dict[str, str]:
                              "studies with one: " + ", ".join(have))
         apply_sets(config, {option: text}, origin=f"--{option}")
     return dict(options)
+
+
+def check_config(config) -> None:
+    """Checks across settings: folder settings (``*_dir``) writable, a Dask scheduler given."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if f.name.endswith("_dir") and isinstance(value, str) and value:
+            check_out_dir(value, origin=f"--set {f.name}")
+    if getattr(config, "executor", None) == "dask" and not getattr(config, "scheduler", ""):
+        raise ParamError("--scheduler", None, "the dask executor needs a scheduler address",
+                         "an address such as tcp://host:8786")
 
 
 def main_for(name: str, argv: list[str] | None = None) -> int:

@@ -100,7 +100,8 @@ STEP_FACTORS = 2.0 ** (np.arange(-24, 9) / 8)
 
 @dataclass(frozen=True)
 class Config:
-    options: tuple[str, ...] = ("iog", "sepb", "fp")
+    options: tuple[str, ...] = field(default=("iog", "sepb", "fp"),
+                                     metadata={"choices": tuple(DESIGNS)})
     rates_hz: tuple[float, ...] = (5.0, 8.0, 12.0, 20.0, 30.0, 50.0, 80.0, 100.0, 150.0,
                                    250.0, 500.0)
     nominal_rate_hz: float = 100.0

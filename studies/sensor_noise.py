@@ -37,7 +37,7 @@ attitude.
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -105,7 +105,7 @@ class Config:
     torquer_noise_nm_per_sqrt_hz: float = NoiseLevels.torquer_noise_nm_per_sqrt_hz
     cmg_noise_nm_per_sqrt_hz: float = NoiseLevels.cmg_noise_nm_per_sqrt_hz
     windows_s: tuple[float, ...] = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
-    mc_option: str = "iog"
+    mc_option: str = field(default="iog", metadata={"choices": OPTIONS})
     mc_records: int = 48
     mc_record_s: float = 300.0
     mc_dt_s: float = 0.05

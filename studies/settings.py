@@ -12,7 +12,9 @@ reads the text by the field's annotation:
 
 Every number must lie in the field's range. A study states a range in the
 field's metadata, ``field(default=1.0, metadata={"range": Range(0, 100)})``
-(or a plain ``(lo, hi)`` tuple for a closed range); otherwise the range comes
+(or a plain ``(lo, hi)`` tuple for a closed range), and the allowed values of
+a text or integer setting (or of a tuple's items) as
+``metadata={"choices": KEYS}``; otherwise the range comes
 from the unit suffix of the field's name (:data:`SUFFIX_RANGES`: ``_hz`` is a
 frequency > 0, ``_deg`` an angle from -180 to 360 deg, ...), and integers are
 counts >= 1 (seeds and ``workers`` >= 0). Errors are :class:`ParamError` with
@@ -130,9 +132,11 @@ def type_hints(config_type: type) -> dict[str, object]:
     return typing.get_type_hints(config_type)
 
 
-def describe(annotation, rng: Range | None = None) -> str:
+def describe(annotation, rng: Range | None = None, choices: tuple | None = None) -> str:
     """The allowed form of a setting in words, e.g. ``"a number > 0 Hz"``."""
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if choices is not None and origin is not tuple:
+        return "one of " + ", ".join(map(str, choices))
     if annotation is bool:
         return "true or false"
     if annotation is int:
@@ -145,8 +149,8 @@ def describe(annotation, rng: Range | None = None) -> str:
         return "one of " + ", ".join(str(a) for a in args)
     if origin is tuple:
         if len(args) == 2 and args[1] is Ellipsis:
-            return f"one or more comma-separated items, each {describe(args[0], rng)}"
-        return f"{len(args)} comma-separated items, each {describe(args[0], rng)}"
+            return f"one or more comma-separated items, each {describe(args[0], rng, choices)}"
+        return f"{len(args)} comma-separated items, each {describe(args[0], rng, choices)}"
     raise TypeError(f"unsupported setting type {annotation!r}")
 
 
@@ -162,7 +166,8 @@ def _item_type(annotation) -> type | None:
 def allowed(field: dataclasses.Field, annotation) -> str:
     """The allowed form and range of ``field``, in words."""
     kind = _item_type(annotation)
-    return describe(annotation, setting_range(field, kind) if kind else None)
+    return describe(annotation, setting_range(field, kind) if kind else None,
+                    field.metadata.get("choices"))
 
 
 def parse_setting(field: dataclasses.Field, annotation, text: str, origin: str = "--set"):
@@ -180,13 +185,23 @@ def parse_setting(field: dataclasses.Field, annotation, text: str, origin: str =
     kind = _item_type(annotation)
     rng = setting_range(field, kind) if kind else None
     try:
-        value = _parse(annotation, text.strip(), rng)
+        value = _parse(annotation, text.strip(), rng, field.metadata.get("choices"))
     except ValueError as exc:
         fail(f"{shown!r} {exc}")
     return value
 
 
-def _parse(annotation, text: str, rng: Range | None):
+def _parse(annotation, text: str, rng: Range | None, choices: tuple | None):
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin is tuple:
+        return _parse_tuple(args, text, rng, choices)
+    value = _parse_item(annotation, text, rng)
+    if choices is not None and value not in choices:
+        raise ValueError("is not one of the allowed values")
+    return value
+
+
+def _parse_item(annotation, text: str, rng: Range | None):
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
     if annotation is bool:
         if text.lower() in _TRUE:
@@ -210,8 +225,6 @@ def _parse(annotation, text: str, rng: Range | None):
             if text == str(choice):
                 return choice
         raise ValueError("is not one of the allowed values")
-    elif origin is tuple:
-        return _parse_tuple(args, text, rng)
     else:
         raise TypeError(f"unsupported setting type {annotation!r}")
     if value not in rng:
@@ -219,7 +232,7 @@ def _parse(annotation, text: str, rng: Range | None):
     return value
 
 
-def _parse_tuple(args: tuple, text: str, rng: Range | None) -> tuple:
+def _parse_tuple(args: tuple, text: str, rng: Range | None, choices: tuple | None) -> tuple:
     if text and text[0] in "([":
         close = {"(": ")", "[": "]"}[text[0]]
         if not text.endswith(close):
@@ -237,7 +250,7 @@ def _parse_tuple(args: tuple, text: str, rng: Range | None) -> tuple:
     out = []
     for i, (item_type, item) in enumerate(zip(types_, items, strict=True)):
         try:
-            out.append(_parse(item_type, item, rng))
+            out.append(_parse(item_type, item, rng, choices))
         except ValueError as exc:
             raise ValueError(f"has item {i + 1} {item[:40]!r} that {exc}") from None
     return tuple(out)

@@ -65,9 +65,11 @@ def test_suffix_ranges():
     assert setting_range(fields["workers"], int).lo == 0
 
 
-def _value(annotation, rng: Range | None):
-    """A strategy for valid values of ``annotation`` within ``rng``."""
+def _value(annotation, rng: Range | None, choices: tuple | None = None):
+    """A strategy for valid values of ``annotation`` within ``rng`` (or among ``choices``)."""
     origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if choices is not None and origin is not tuple:
+        return st.sampled_from(choices)
     if annotation is bool:
         return st.booleans()
     if annotation is int:
@@ -81,8 +83,8 @@ def _value(annotation, rng: Range | None):
         return st.sampled_from(args)
     if origin is tuple:
         if len(args) == 2 and args[1] is Ellipsis:
-            return st.lists(_value(args[0], rng), min_size=1, max_size=5).map(tuple)
-        return st.tuples(*(_value(a, rng) for a in args))
+            return st.lists(_value(args[0], rng, choices), min_size=1, max_size=5).map(tuple)
+        return st.tuples(*(_value(a, rng, choices) for a in args))
     raise TypeError(annotation)
 
 
@@ -106,7 +108,8 @@ def _number_type(annotation):
 def valid_settings(draw):
     name, f, hint = draw(st.sampled_from(FIELDS))
     kind = _number_type(hint)
-    value = draw(_value(hint, setting_range(f, kind) if kind else None))
+    value = draw(_value(hint, setting_range(f, kind) if kind else None,
+                        f.metadata.get("choices")))
     return f, hint, value
 
 
@@ -115,6 +118,7 @@ def valid_settings(draw):
 def test_valid_values_read_back_exactly(case):
     f, hint, value = case
     if typing.get_origin(hint) is tuple and typing.get_args(hint)[0] is str:
+        # free text items cannot hold the separator
         value = tuple(v for v in value if v and "," not in v) or ("x",)
     assert parse_setting(f, hint, _text(value)) == value
 
@@ -147,9 +151,12 @@ def test_any_text_is_read_or_refused_with_a_param_error(field_case, text):
     items = value if isinstance(value, tuple) else (value,)
     if typing.get_origin(hint) is tuple:
         assert isinstance(value, tuple) and len(value) >= 1
+    choices = f.metadata.get("choices")
     for item in items:
         if kind is not None:
             assert type(item) is kind and math.isfinite(item) and item in rng
+        if choices is not None:
+            assert item in choices
     # and apply_sets gives the same value
     config = apply_sets(STUDIES[name].Config(), {f.name: text})
     assert getattr(config, f.name) == value
