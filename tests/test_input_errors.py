@@ -297,3 +297,54 @@ def test_escape_sequences_in_an_error_are_not_printed(capsys):
     line = expect_input_error(capsys, ["plant", "iog", "--set", "mass.m4=\x1b[31m1 kg"],
                               "mass.m4")
     assert "\x1b" not in line
+
+
+# --- beyond the list: what else a user can type or point at -------------------------
+
+def test_deeply_nested_toml(capsys, tmp_path):
+    path = edited(tmp_path, "[" * 5000 + "1" + "]" * 5000)
+    expect_input_error(capsys, ["plant", "iog", "--params", str(path)], str(path),
+                       "nested too deeply")
+
+
+@pytest.mark.parametrize("command", [["plant", "iog"], ["run", "gain-functions", "--check"]])
+def test_empty_params_name(capsys, command):
+    expect_input_error(capsys, [*command, "--params", ""], "--params", "empty file name")
+
+
+def test_overlong_out(capsys, tmp_path):
+    expect_input_error(capsys, ["run", "gain-functions", "--check", "--out",
+                                str(tmp_path / ("a" * 300))], "--out", "File name too long")
+
+
+def test_dask_without_a_scheduler(capsys):
+    expect_input_error(capsys, ["run", "payload-sensitivity", "--check", "--executor", "dask"],
+                       "--scheduler", "tcp://")
+
+
+def test_folder_setting_under_proc(capsys):
+    expect_input_error(capsys, ["run", "payload-sensitivity", "--check", "--set",
+                                "store_dir=/proc/sweeps"], "--set store_dir", "system folder")
+
+
+@pytest.mark.parametrize("study, setting, needles", [
+    ("sensor-noise", "mc_option=xyz", ("mc_option", "one of iog, sepb, fp")),
+    ("iog-slewing", "sweep_axis=x", ("sweep_axis", "one of -y, 45deg, 45deg-per-axis")),
+    ("iog-slewing", "profiles=1,3", ("profiles", "item 2 '3'", "one of 1, 2")),
+    ("flex-codesign", "rows=iog-gimbal,nosuch", ("rows", "item 2 'nosuch'")),
+    ("sampling-quantisation", "options=iog,xx", ("options", "item 2 'xx'")),
+])
+def test_text_settings_take_only_their_choices(capsys, study, setting, needles):
+    expect_input_error(capsys, ["run", study, "--check", "--set", setting], *needles)
+
+
+def test_set_takes_a_tensor_and_units_glued_to_numbers(capsys):
+    import numpy as np
+
+    tensor = "[[80, 1, 0], [1, 100, 0], [0, 0, 90]] kg*m^2"
+    assert main(["plant", "iog", "--json", "--set", f"inertia.J5={tensor}",
+                 "--set", "mass.m4=1e3g"]) == 0
+    params = json.loads(capsys.readouterr().out)["params"]
+    assert np.array_equal(params["inertia.J5"]["value"],
+                          [[80.0, 1.0, 0.0], [1.0, 100.0, 0.0], [0.0, 0.0, 90.0]])
+    assert params["mass.m4"]["value"] == pytest.approx(1.0)  # 1e3 g
