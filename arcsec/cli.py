@@ -27,9 +27,8 @@ import json
 import os
 import sys
 
-from studies.console import Parser, input_error, key_value_pairs, printable
-
-from . import __version__
+from arcsec import __version__
+from arcsec.studies.framework.console import Parser, input_error, key_value_pairs, printable
 
 EXAMPLES = """examples:
   arcsec list
@@ -50,7 +49,7 @@ def plant_summary(name: str, params_file: str | None, overrides: dict[str, str])
     """The ``arcsec plant --json`` contract for one plant."""
     import numpy as np
 
-    from plants.registry import PLANTS, plant_params
+    from arcsec.plants.registry import PLANTS, plant_params
 
     params = plant_params(name, params_file, overrides)
     model = PLANTS[name].builder(params)
@@ -97,8 +96,8 @@ def _print_plant(summary: dict) -> None:
 
 
 def _cmd_list(_args) -> int:
-    from plants.registry import PLANTS
-    from studies.catalog import TITLES
+    from arcsec.plants.registry import PLANTS
+    from arcsec.studies.catalog import TITLES
 
     print("plants:")
     for entry in PLANTS.values():
@@ -112,8 +111,8 @@ def _cmd_list(_args) -> int:
 def _cmd_plant(args) -> int:
     import difflib
 
-    from plants.params import ParamError
-    from plants.registry import PLANTS
+    from arcsec.plants.params import ParamError
+    from arcsec.plants.registry import PLANTS
 
     if args.params is not None and not args.params.strip():
         raise ParamError("--params", None, "empty file name", "a parameter file (TOML)")
@@ -132,8 +131,8 @@ def _cmd_plant(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from plants.params import ParamError
-    from studies.runner import run_and_print
+    from arcsec.plants.params import ParamError
+    from arcsec.studies.framework.runner import run_and_print
 
     if args.study is None:
         raise ParamError("arcsec run", None, "no study named",
@@ -146,9 +145,14 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from reports.render import write_report
-    from studies.registry import STUDIES
-    from studies.runner import check_out_dir, check_study_names, run_named, save_outcome
+    from arcsec.reports.render import write_report
+    from arcsec.studies.framework.runner import (
+        check_out_dir,
+        check_study_names,
+        run_named,
+        save_outcome,
+    )
+    from arcsec.studies.registry import STUDIES
 
     names = check_study_names(args.studies.split(",")) if args.studies is not None else list(
         STUDIES)
@@ -162,6 +166,17 @@ def _cmd_report(args) -> int:
         outcomes.append(outcome)
     paths = write_report(outcomes, out)
     print(f"wrote {paths['html']} and {paths['pdf']}")
+    return 0
+
+
+def _cmd_calibrate(args) -> int:
+    from arcsec.studies.ips.calibration import Config, fit, write_calibration_file
+
+    sa, _, _ = fit(Config())
+    print(f"fitted: gyro {sa.gyro_hz:.4g} Hz, torquer {sa.torquer_hz:.4g} Hz, "
+          f"CMG {sa.cmg_hz:.4g} Hz, crew force {sa.crew_amplitude_n:.5g} N")
+    if args.write:
+        print("wrote", write_calibration_file(sa))
     return 0
 
 
@@ -192,23 +207,23 @@ class _RunHelp(argparse.Action):
 
 
 def _plants_text() -> str:
-    from plants.registry import PLANTS
+    from arcsec.plants.registry import PLANTS
 
     return "plants:\n" + "\n".join(f"  {e.name:<22} {e.description}" for e in PLANTS.values())
 
 
 def _studies_text() -> str:
-    from studies.catalog import TITLES
+    from arcsec.studies.catalog import TITLES
 
     return ("studies (`arcsec run STUDY --help` lists a study's settings):\n"
             + "\n".join(f"  {name:<24} {title}" for name, title in TITLES.items()))
 
 
 def _study_settings_text(study: str) -> str:
-    from plants.params import ParamError
-    from studies.console import settings_lines
-    from studies.registry import STUDIES
-    from studies.runner import check_study_names
+    from arcsec.plants.params import ParamError
+    from arcsec.studies.framework.console import settings_lines
+    from arcsec.studies.framework.runner import check_study_names
+    from arcsec.studies.registry import STUDIES
 
     try:
         check_study_names([study])
@@ -263,6 +278,10 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", default="out", help="output folder (default: out)")
     q.add_argument("--studies", help="comma-separated subset of studies (default: all)")
     q.set_defaults(func=_cmd_report)
+    q = sub.add_parser("calibrate", help="fit the constants the OCR lost (plants/params/"
+                       "calibration.toml)")
+    q.add_argument("--write", action="store_true", help="write the fit to calibration.toml")
+    q.set_defaults(func=_cmd_calibrate)
     return parser
 
 
@@ -272,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     as_json = "--json" in argv
     Parser.json_errors = as_json
     args = parser.parse_args(argv)
-    from plants.params import ParamError
+    from arcsec.plants.params import ParamError
 
     try:
         return args.func(args)

@@ -15,7 +15,7 @@ Keys are dotted (``mass.m4``); they are what ``arcsec plant --set`` takes and
 what ``--json`` prints. Values are stored as SI floats (or numpy arrays).
 Every rule violation raises :class:`ParamError`, which names the file, the key
 and the allowed range. Besides each key's own rule, every value must lie in the
-physically sane range of its dimension (:data:`plants.units.SANE_RANGES`), and
+physically sane range of its dimension (:data:`arcsec.plants.units.SANE_RANGES`), and
 a file must be a UTF-8 text file of at most :data:`MAX_FILE_BYTES`.
 """
 
@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pint
 
-from .units import (
+from arcsec.plants.units import (
     DIMENSIONS,
     SI_UNITS,
     QuantityTextError,

@@ -3,7 +3,7 @@
 ``arcsec run --help`` and ``arcsec report --studies`` need the names (and the
 help the titles) before anything heavy is imported; importing every study
 module loads the numerical stack and takes seconds. :data:`TITLES` lists them
-in the registry's run order; a test checks it against :mod:`studies.registry`
+in the registry's run order; a test checks it against :mod:`arcsec.studies.registry`
 (each module's ``NAME`` and ``TITLE``).
 """
 

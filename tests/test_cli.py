@@ -8,14 +8,13 @@ import re
 import shlex
 import subprocess
 import sys
-from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from arcsec.cli import main
-from plants.registry import PLANTS
+from arcsec.plants.registry import PLANTS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -97,7 +96,7 @@ def test_help_imports_no_numerical_library():
 
 
 def test_run_help_lists_every_study(capsys):
-    from studies.catalog import TITLES
+    from arcsec.studies.catalog import TITLES
 
     with pytest.raises(SystemExit) as exc:
         main(["run", "--help"])
@@ -108,8 +107,8 @@ def test_run_help_lists_every_study(capsys):
 
 
 def test_catalog_matches_the_registry():
-    from studies.catalog import TITLES
-    from studies.registry import STUDIES
+    from arcsec.studies.catalog import TITLES
+    from arcsec.studies.registry import STUDIES
 
     assert list(TITLES) == list(STUDIES)
     assert all(TITLES[name] == module.TITLE for name, module in STUDIES.items())
@@ -127,7 +126,7 @@ def test_run_study_help_lists_its_settings(capsys):
 def test_help_examples_work(capsys, tmp_path, monkeypatch):
     """Every example of ``arcsec --help``: plants run, studies are checked (``--check``)."""
     from arcsec.cli import EXAMPLES
-    from studies.runner import check_study_names
+    from arcsec.studies.framework.runner import check_study_names
 
     monkeypatch.chdir(tmp_path)
     lines = [line.strip() for line in EXAMPLES.splitlines()[1:] if line.strip()]
@@ -166,7 +165,7 @@ def test_run_prints_the_key_table_notes_and_comparison_counts(capsys, tmp_path, 
 
 
 def test_progress_is_timestamped_lines_off_a_terminal(capsys):
-    from studies.progress import progress
+    from arcsec.studies.framework.progress import progress
 
     assert list(progress(range(3), "look angles")) == [0, 1, 2]
     err = capsys.readouterr().err.splitlines()
@@ -177,28 +176,21 @@ def test_progress_is_timestamped_lines_off_a_terminal(capsys):
 def test_progress_is_a_bar_on_a_terminal(monkeypatch):
     from tqdm import tqdm
 
-    from studies import progress
+    from arcsec.studies.framework import progress
 
     monkeypatch.setattr(progress, "_on_terminal", lambda: True)
     bar = progress.progress([1, 2], "x")
     assert isinstance(bar, tqdm) and list(bar) == [1, 2]
 
 
-@pytest.mark.parametrize("argv, needle", [
-    (["--set", "foo"], "expected KEY=VALUE"),
-    (["--set", "bandwidth_hz=abc"], "bandwidth_hz"),
-    (["--out", "/proc/x"], "system folder"),
-    (["--bogus"], "unrecognized arguments"),
-])
-def test_python_m_entry_points_handle_bad_input(capsys, argv, needle):
-    from studies.runner import main_for
-
-    for extra in ([], ["--json"]):
-        with pytest.raises(SystemExit) if "--bogus" in argv else nullcontext() as exc:
-            rc = main_for("fp-pointing", argv + extra)
-        rc = exc.value.code if "--bogus" in argv else rc
-        out, err = capsys.readouterr()
-        assert rc == 2 and err.count("\n") == 1 and needle in err and "Traceback" not in err
-        assert err.startswith("python -m studies.fp_pointing: error: ")
-        if extra:
-            assert set(json.loads(out)) == {"error", "file", "key", "allowed"}
+@pytest.mark.parametrize("extra", [[], ["--json"]])
+def test_python_m_studies_handles_bad_input_like_the_cli(extra):
+    """``python -m arcsec.studies NAME`` is ``arcsec run NAME``: one line, exit 2, no traceback."""
+    proc = subprocess.run([sys.executable, "-m", "arcsec.studies", "fp-pointing", "--set", "foo",
+                           *extra], capture_output=True, text=True, cwd=ROOT,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert proc.stderr.startswith("arcsec: error: --set: expected KEY=VALUE, got 'foo'")
+    if extra:
+        assert set(json.loads(proc.stdout)) == {"error", "file", "key", "allowed"}

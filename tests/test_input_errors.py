@@ -14,7 +14,7 @@ import re
 import pytest
 
 from arcsec.cli import main
-from plants.registry import PARAMS_DIR
+from arcsec.plants.registry import PARAMS_DIR
 
 IOG = PARAMS_DIR / "iog.toml"
 JSON_KEYS = {"error", "file", "key", "allowed"}
@@ -136,7 +136,7 @@ def test_out_under_proc(capsys):
 
 
 def test_out_on_a_read_only_mount(capsys, tmp_path, monkeypatch):
-    from studies import runner
+    from arcsec.studies.framework import runner
 
     def read_only(*_args, **_kwargs):
         raise OSError(errno.EROFS, "Read-only file system")
@@ -147,7 +147,7 @@ def test_out_on_a_read_only_mount(capsys, tmp_path, monkeypatch):
 
 
 def test_out_on_a_full_disk(capsys, tmp_path, monkeypatch):
-    from studies import runner
+    from arcsec.studies.framework import runner
 
     def full(*_args, **_kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -234,8 +234,8 @@ def test_set_values_that_were_accepted_silently(capsys, setting, needles):
 
 
 def test_percent_is_converted_to_its_value(capsys, tmp_path):
-    from plants.params import load_params
-    from plants.registry import SCHEMAS
+    from arcsec.plants.params import load_params
+    from arcsec.plants.registry import SCHEMAS
 
     source = PARAMS_DIR / "calibration.toml"
     text = source.read_text()
@@ -251,8 +251,8 @@ def test_percent_is_converted_to_its_value(capsys, tmp_path):
 
 
 def test_false_is_false(capsys):
-    from studies import flex_codesign
-    from studies.base import apply_sets
+    from arcsec.studies.framework.base import apply_sets
+    from arcsec.studies.ips import flex_codesign
 
     for text, value in (("False", False), ("false", False), ("no", False), ("True", True)):
         assert apply_sets(flex_codesign.Config(), {"joint_codesign": text}).joint_codesign is value

@@ -1,4 +1,4 @@
-"""Study settings read by type annotation and range (studies.settings), with a hypothesis fuzz."""
+"""Study settings read by type annotation and range (framework.settings); a hypothesis fuzz."""
 
 from __future__ import annotations
 
@@ -11,10 +11,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from plants.params import ParamError
-from studies.base import apply_sets
-from studies.registry import STUDIES
-from studies.settings import Range, check_value, parse_setting, setting_range, type_hints
+from arcsec.plants.params import ParamError
+from arcsec.studies.framework.base import apply_sets
+from arcsec.studies.framework.settings import (
+    Range,
+    check_value,
+    parse_setting,
+    setting_range,
+    type_hints,
+)
+from arcsec.studies.registry import STUDIES
 
 #: (study, field, annotation) of every setting of every registered study.
 FIELDS = [(name, f, type_hints(module.Config)[f.name])
