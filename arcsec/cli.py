@@ -145,7 +145,9 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    from arcsec.plants.params import ParamError
     from arcsec.reports.render import write_report
+    from arcsec.studies.framework.progress import status
     from arcsec.studies.framework.runner import (
         check_out_dir,
         check_study_names,
@@ -159,12 +161,17 @@ def _cmd_report(args) -> int:
     out = check_out_dir(args.out)
     outcomes = []
     for name in names:
+        status(f"{name}: running")
         outcome = run_named(name, use_cache=True)
         save_outcome(outcome, out)
-        status = "ok" if outcome.result is not None else f"FAILED: {outcome.error}"
-        print(printable(f"  {name:<28} {status}"))
+        verdict = "ok" if outcome.result is not None else f"FAILED: {outcome.error}"
+        print(printable(f"  {name:<28} {verdict}"), flush=True)
         outcomes.append(outcome)
-    paths = write_report(outcomes, out)
+    try:
+        paths = write_report(outcomes, out)
+    except OSError as exc:
+        raise ParamError("--out", str(out), f"cannot write the report ({exc.strerror or exc})",
+                         "a writable folder") from None
     print(f"wrote {paths['html']} and {paths['pdf']}")
     return 0
 
@@ -234,8 +241,11 @@ def _study_settings_text(study: str) -> str:
             + "\n".join(settings_lines(module.Config)))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser (light: it imports no numerical library)."""
+def build_parser(json_errors: bool = False) -> argparse.ArgumentParser:
+    """The argument parser (light: it imports no numerical library).
+
+    With ``json_errors`` its usage errors also print the JSON error object.
+    """
     parser = Parser(prog="arcsec", description="arcsec: control-design workbench for precision "
                     "pointing (plants, studies, reports)", epilog=EXAMPLES,
                     formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -282,15 +292,15 @@ def build_parser() -> argparse.ArgumentParser:
                        "calibration.toml)")
     q.add_argument("--write", action="store_true", help="write the fit to calibration.toml")
     q.set_defaults(func=_cmd_calibrate)
+    for p in (parser, *sub.choices.values()):
+        p.json_errors = json_errors
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    parser = build_parser()
     as_json = "--json" in argv
-    Parser.json_errors = as_json
-    args = parser.parse_args(argv)
+    args = build_parser(as_json).parse_args(argv)
     from arcsec.plants.params import ParamError
 
     try:
