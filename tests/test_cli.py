@@ -194,3 +194,33 @@ def test_python_m_studies_handles_bad_input_like_the_cli(extra):
     assert proc.stderr.startswith("arcsec: error: --set: expected KEY=VALUE, got 'foo'")
     if extra:
         assert set(json.loads(proc.stdout)) == {"error", "file", "key", "allowed"}
+
+
+def test_console_cells_and_labels():
+    from arcsec.studies.framework.console import label, number, printable
+
+    assert [number(v) for v in (1.99999, 0.333333, 12345.678, True, False, None,
+                                float("nan"), float("inf"), 7, np.float64(2.5e-7))] == [
+        "2", "0.3333", "1.235e+04", "yes", "no", "n/a", "n/a", "inf", "7", "2.5e-07"]
+    assert label("k_y_Nm_per_rad") == "k y (N*m/rad)"
+    assert label("peak_arcsec") == "peak (arcsec)"
+    assert label("bandwidth_for_1arcsec_hz") == "bandwidth for 1arcsec (Hz)"
+    assert printable("a\x1b[31mb\x07c\u202ed\te\n") == "a[31mbcd\te\n"
+
+
+def test_a_long_key_table_is_cut_and_names_its_csv(tmp_path):
+    import pandas as pd
+
+    from arcsec.studies.framework.base import StudyResult
+    from arcsec.studies.framework.console import MAX_ROWS, result_lines
+
+    result = StudyResult("demo", "Demo", (), {})
+    result.add_table("sweep", "A sweep", pd.DataFrame({"freq_hz": np.arange(20) * 0.5,
+                                                       "ok": [True] * 20}))
+    result.notes.append("One note.")
+    lines = result_lines(result, tmp_path / "demo")
+    assert lines[lines.index("A sweep") + 1] == "  freq (Hz)  ok"  # numbers right, text left
+    rows = lines[lines.index("A sweep") + 2:]
+    assert rows[:2] == ["          0  yes", "        0.5  yes"]
+    assert rows[MAX_ROWS] == f"  ... {20 - MAX_ROWS} more rows in {tmp_path / 'demo' / 'sweep.csv'}"
+    assert "- One note." in lines and lines[-1] == "seed comparisons: none"

@@ -19,6 +19,7 @@ import math
 import re
 import sys
 import textwrap
+from pathlib import Path
 
 #: C0 and C1 control characters except tab and newline, and the bidirectional overrides.
 _CONTROL = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
@@ -131,7 +132,7 @@ def table_lines(caption: str, frame, max_rows: int = MAX_ROWS) -> list[str]:
 
 
 def _is_number(value) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool) or (
+    return (isinstance(value, int | float) and not isinstance(value, bool)) or (
         hasattr(value, "dtype") and value.dtype.kind in "iuf")
 
 
@@ -143,14 +144,17 @@ def comparison_summary(comparisons) -> str:
     return "seed comparisons: " + (", ".join(f"{n} {s}" for s, n in counts.items()) or "none")
 
 
-def result_lines(result, table_file: str | None = None) -> list[str]:
-    """What ``arcsec run`` prints of a result: title, key table, notes, comparison counts."""
+def result_lines(result, folder=None) -> list[str]:
+    """What ``arcsec run`` prints of a result: title, key table, notes, comparison counts.
+
+    ``folder`` is where the tables' CSV files were written (named for a cut table).
+    """
     out = [printable(f"{result.name}: {result.title}")]
     if result.tables:
         key, (caption, frame) = next(iter(result.tables.items()))
         out += [""] + table_lines(caption, frame)
-        if table_file and len(frame) > MAX_ROWS:
-            out[-1] += f" in {table_file.format(key=key)}"
+        if folder is not None and len(frame) > MAX_ROWS:
+            out[-1] += printable(f" in {Path(folder) / f'{key}.csv'}")
     if result.notes:
         out += [""] + [textwrap.fill(printable(note), width=100, initial_indent="- ",
                                      subsequent_indent="  ") for note in result.notes]

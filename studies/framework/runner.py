@@ -191,7 +191,7 @@ def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
     if as_json:
         sys.stdout.write(outcome_json(outcome))
     elif outcome.result is not None:
-        lines = result_lines(outcome.result, str(folder / "{key}.csv"))
+        lines = result_lines(outcome.result, folder / name)
         print("\n".join(lines + [f"wrote {path}"]))
     if outcome.error:
         from arcsec.studies.framework.console import printable
