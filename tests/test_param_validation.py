@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import functools
+
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from arcsec.cli import main
 
@@ -115,3 +120,45 @@ def test_run_with_a_bad_params_file_exits_2(capsys, param_file, tmp_path):
     path = param_file("sepb.toml", lambda t: t.replace('"675 kg"', '"-675 kg"'))
     expect_error(capsys, ["run", "sepb-cm-offset", "--params", str(path), "--out",
                           str(tmp_path)], str(path), "mass.m4", "> 0")
+
+
+def test_bare_numbers_and_glued_units_in_set(capsys):
+    import json
+
+    rc, out, _ = run_cli(capsys, "plant", "iog", "--json", "--set", "mass.m4=200",
+                         "--set", "pointing.look_angle=1.2e1deg")
+    assert rc == 0
+    params = json.loads(out)["params"]
+    assert params["mass.m4"]["value"] == 200.0  # in the file's unit, kg
+    assert params["pointing.look_angle"]["value"] == pytest.approx(np.deg2rad(12.0))
+
+
+_FUZZ_TEXT = st.one_of(
+    st.text(max_size=30),
+    st.builds(lambda x, u: f"{x!r} {u}", st.floats(), st.sampled_from(
+        ["kg", "lb", "g", "m", "percent", "", "kg*m", "1/s", "kg^2", "(kg)", "mg/1000"])),
+    st.lists(st.floats(), max_size=4).map(lambda xs: f"{xs} kg"),
+)
+
+
+@functools.cache
+def _iog():
+    from arcsec.plants.registry import plant_params
+
+    return plant_params("iog")
+
+
+@settings(max_examples=200, deadline=None)
+@given(_FUZZ_TEXT)
+def test_any_mass_text_is_read_sanely_or_refused(text):
+    """Fuzz: every text is refused with a ParamError or gives a mass in the sane range."""
+    from arcsec.plants.params import ParamError
+    from arcsec.plants.units import SANE_RANGES
+
+    try:
+        mass = _iog().with_overrides({"mass.m4": text})["mass.m4"]
+    except ParamError as exc:
+        assert exc.key == "mass.m4" and exc.file == "--set"
+        return
+    lo, hi = SANE_RANGES["mass"]
+    assert isinstance(mass, float) and lo <= mass <= hi
