@@ -26,10 +26,14 @@ Statuses (what a comparison is, not only whether it agrees):
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from dataclasses import dataclass, field
 
 import pandas as pd
+
+from arcsec.plants.params import ParamError
+from arcsec.studies.framework.settings import parse_setting, type_hints
 
 REPRODUCED = "reproduced"
 FITTED = "fitted"
@@ -144,16 +148,11 @@ def apply_sets(config, sets: dict[str, str], origin: str = "--set"):
     an unknown name or bad text raises :class:`arcsec.plants.params.ParamError` naming
     ``origin`` (the option the text came from), the setting and the allowed form.
     """
-    from arcsec.plants.params import ParamError
-    from arcsec.studies.framework.settings import parse_setting, type_hints
-
     fields = {f.name: f for f in dataclasses.fields(config)}
     hints = type_hints(type(config))
     changes = {}
     for key, text in sets.items():
         if key not in fields:
-            import difflib
-
             close = difflib.get_close_matches(key, list(fields), n=1)
             hint = f"; did you mean '{close[0]}'?" if close else ""
             raise ParamError(origin, key, f"unknown study setting{hint}",
