@@ -16,14 +16,19 @@ simply reused.
 from __future__ import annotations
 
 import contextvars
+import dataclasses
 import json
 import math
+import sys
+import tempfile
+import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from arcsec.plants.params import ParamError
 from arcsec.studies import calibration_targets
 from arcsec.studies.framework import cache, deps, provenance, register
 from arcsec.studies.framework.base import StudyResult, apply_sets, config_dict
@@ -152,23 +157,127 @@ def outcome_json(outcome: StudyOutcome) -> str:
 
 
 def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
-                  as_json: bool = False) -> int:
-    """Run one study, write its files, print its seed comparisons (or JSON); exit status."""
-    import sys
+                  as_json: bool = False, params: str | None = None,
+                  options: dict[str, str] | None = None, check_only: bool = False) -> int:
+    """Check every input, run one study, write its files and print its key results.
 
-    outcome = run_named(name, sets, use_cache=True)
-    path = write_outcome(outcome, Path(out_dir))
+    ``sets`` are ``--set`` study settings, ``options`` the executor options
+    (``{"workers": "4"}``, from ``--workers`` etc.), ``params`` a parameter file
+    that replaces the built-in file of its kind. All are checked before the
+    study runs; bad input raises :class:`arcsec.plants.params.ParamError`. With
+    ``check_only`` it stops there (exit status 0). Otherwise it prints the
+    key table, the notes and the seed-comparison counts (or the JSON result)
+    and returns the exit status: 0, or 1 when the study failed.
+    """
+    from contextlib import nullcontext
+
+    from arcsec.plants.registry import replacing_params
+    from arcsec.studies.framework.console import result_lines
+    from arcsec.studies.framework.progress import status
+
+    check_study_names([name])
+    folder = check_out_dir(out_dir)
+    sets = {**sets, **checked_options(name, options or {})}
+    check_config(apply_sets(STUDIES[name].Config(), sets))
+    if params is not None and not params.strip():
+        raise ParamError("--params", None, "empty file name", "a parameter file (TOML)")
+    with replacing_params(params) if params is not None else nullcontext():
+        if check_only:
+            print(f"{name}: inputs ok")
+            return 0
+        status(f"{name}: running")
+        start = time.monotonic()
+        outcome = run_named(name, sets, use_cache=True)
+        status(f"{name}: {'finished' if outcome.result else 'failed'} in "
+               f"{time.monotonic() - start:.1f} s")
+    path = save_outcome(outcome, folder)
     if as_json:
         sys.stdout.write(outcome_json(outcome))
     elif outcome.result is not None:
-        for c in outcome.result.comparisons:
-            print(f"  {c.item:<58} seed {c.seed:>11.5g}  ours {c.ours:>11.5g}  "
-                  f"{c.rel_dev:+9.2e}  {c.status}")
-        print(f"wrote {path}")
+        lines = result_lines(outcome.result, folder / name)
+        print("\n".join(lines + [f"wrote {path}"]))
     if outcome.error:
-        print(f"study '{name}' failed: {outcome.error}", file=sys.stderr)
+        from arcsec.studies.framework.console import printable
+
+        print(printable(f"study '{name}' failed: {outcome.error}"), file=sys.stderr)
         return 1
     return 0
+
+
+def save_outcome(outcome: StudyOutcome, folder: Path) -> Path:
+    """:func:`write_outcome`, with a failed write (disk full, read-only) as a ParamError."""
+    try:
+        return write_outcome(outcome, folder)
+    except OSError as exc:
+        raise ParamError("--out", str(folder), f"cannot write the results "
+                         f"({exc.strerror or exc})", "a writable folder") from None
+
+
+#: Folders no results may be written under.
+_SYSTEM_DIRS = (Path("/proc"), Path("/sys"), Path("/dev"))
+
+
+def check_out_dir(out_dir: str | Path, origin: str = "--out") -> Path:
+    """The output folder, created if need be; ParamError unless it is a writable folder."""
+    allowed = "a writable folder (created if missing)"
+    text = str(out_dir)
+    if not text.strip():
+        raise ParamError(origin, None, "empty folder name", allowed)
+    if "\0" in text:
+        raise ParamError(origin, None, "folder name contains a NUL byte", allowed)
+    shown = text if len(text) <= 80 else text[:77] + "..."
+    folder = Path(out_dir)
+    try:
+        resolved = folder.resolve()
+        if any(resolved == d or d in resolved.parents for d in _SYSTEM_DIRS):
+            raise ParamError(origin, shown, "is under a system folder", allowed)
+        if folder.exists() and not folder.is_dir():
+            raise ParamError(origin, shown, "is a file, not a folder", allowed)
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ParamError(origin, shown, f"cannot write there ({exc.strerror or exc})",
+                         allowed) from None
+    return folder
+
+
+def check_study_names(names: list[str]) -> list[str]:
+    """``names`` if all are registered studies (and there is one); ParamError otherwise."""
+    from arcsec.studies.catalog import unknown_study_message
+
+    if not names or any(not n.strip() for n in names):
+        raise ParamError("--studies", None, "empty study name",
+                         "comma-separated names from `arcsec list`")
+    for n in names:
+        if n not in STUDIES:
+            raise ParamError("study", n, unknown_study_message(n), "a name from `arcsec list`")
+    return names
+
+
+def checked_options(name: str, options: dict[str, str]) -> dict[str, str]:
+    """Executor options (``executor``, ``scheduler``, ``workers``) checked against the study."""
+    config = STUDIES[name].Config()
+    fields = {f.name for f in dataclasses.fields(config)}
+    for option, text in options.items():
+        if option not in fields:
+            have = [n for n, m in STUDIES.items()
+                    if option in {f.name for f in dataclasses.fields(m.Config)}]
+            raise ParamError(f"--{option}", None, f"study '{name}' has no sweep executor",
+                             "studies with one: " + ", ".join(have))
+        apply_sets(config, {option: text}, origin=f"--{option}")
+    return dict(options)
+
+
+def check_config(config) -> None:
+    """Checks across settings: folder settings (``*_dir``) writable, a Dask scheduler given."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if f.name.endswith("_dir") and isinstance(value, str) and value:
+            check_out_dir(value, origin=f"--set {f.name}")
+    if getattr(config, "executor", None) == "dask" and not getattr(config, "scheduler", ""):
+        raise ParamError("--scheduler", None, "the dask executor needs a scheduler address",
+                         "an address such as tcp://host:8786")
 
 
 def write_outcome(outcome: StudyOutcome, out_dir: Path) -> Path:
