@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 
 import pytest
@@ -68,3 +69,50 @@ def test_a_perturbed_system_runs_without_seed_comparisons(tmp_path, fresh_runs):
     seed = run_named("iog-two-body-stability").result
     assert seed.comparisons and seed.param_files["two-body"]["path"].endswith("iog_two_body.toml")
     assert r.tables.keys() == seed.tables.keys()
+
+
+def test_register_entries_are_unique_and_valid():
+    from arcsec.studies.framework import register
+    from arcsec.studies.framework.base import STATUSES
+
+    for (study, item), entry in register.entries().items():
+        assert entry.kind in STATUSES and entry.kind != UNEXPLAINED, (study, item)
+        assert entry.tolerance >= 0 and entry.tolerance_basis and entry.why, (study, item)
+
+
+@pytest.mark.parametrize("kind", ["consistency", "derived reference", "fitted"])
+def test_register_never_counts_a_non_prediction_as_reproduced(kind):
+    from arcsec.studies.framework import register
+
+    entry = next(e for e in register.entries().values() if e.kind == kind)
+    c = SeedComparison(entry.item, 2.0, 2.0, "-", 0.5, "test", status=REPRODUCED)
+    out = register.classified(entry.study, c)
+    assert out.status == kind and out.tolerance == entry.tolerance and out.note
+
+
+def test_register_rejudges_a_prediction_at_its_tolerance():
+    from arcsec.studies.framework import register
+
+    entry = next(e for e in register.entries().values()
+                 if e.kind == REPRODUCED and e.tolerance > 0)
+    off = SeedComparison(entry.item, 1.0, 1.0 + 2 * entry.tolerance, "-", 1.0, "test")
+    assert register.classified(entry.study, off).status == UNEXPLAINED
+    explained = dataclasses.replace(off, note="why", status=DEVIATES)
+    assert register.classified(entry.study, explained).status == DEVIATES
+    on = SeedComparison(entry.item, 1.0, 1.0 + entry.tolerance / 2, "-", 0.0, "test",
+                        status=DEVIATES, note="x")
+    assert register.classified(entry.study, on).status == REPRODUCED
+
+
+@pytest.mark.slow
+def test_every_comparison_has_a_register_entry_or_states_its_tolerance(outcomes):
+    from arcsec.studies.framework import register
+
+    listed = register.entries()
+    seen = set()
+    for name, outcome in outcomes.items():
+        for c in outcome.result.comparisons:
+            seen.add((name, c.item))
+            assert (name, c.item) in listed or c.tolerance_basis, (name, c.item)
+    stale = set(listed) - seen
+    assert not stale, sorted(stale)
