@@ -28,6 +28,7 @@ import os
 import sys
 
 from arcsec import __version__
+from arcsec.hints import did_you_mean
 from arcsec.studies.framework.console import Parser, input_error, key_value_pairs, printable
 
 EXAMPLES = """examples:
@@ -109,7 +110,6 @@ def _cmd_list(_args) -> int:
 
 
 def _cmd_plant(args) -> int:
-    import difflib
 
     from arcsec.plants.params import ParamError
     from arcsec.plants.registry import PLANTS
@@ -117,9 +117,8 @@ def _cmd_plant(args) -> int:
     if args.params is not None and not args.params.strip():
         raise ParamError("--params", None, "empty file name", "a parameter file (TOML)")
     if args.name not in PLANTS:
-        close = difflib.get_close_matches(args.name, list(PLANTS), n=1)
-        raise ParamError("plant", args.name, "unknown plant" + (
-            f"; did you mean '{close[0]}'?" if close else ""), "one of " + ", ".join(PLANTS))
+        raise ParamError("plant", args.name, "unknown plant" + did_you_mean(args.name, PLANTS),
+                         "one of " + ", ".join(PLANTS))
     summary = plant_summary(args.name, args.params,
                             key_value_pairs(args.set, example=PLANT_SET_EXAMPLE))
     if args.json:

@@ -21,7 +21,6 @@ a file must be a UTF-8 text file of at most :data:`MAX_FILE_BYTES`.
 
 from __future__ import annotations
 
-import difflib
 import math
 import tomllib
 from collections.abc import Mapping
@@ -31,6 +30,7 @@ from pathlib import Path
 import numpy as np
 import pint
 
+from arcsec.hints import did_you_mean
 from arcsec.plants.units import (
     DIMENSIONS,
     SI_UNITS,
@@ -150,7 +150,8 @@ class ParamSet(Mapping):
         params = dict(self.params)
         for key, text in overrides.items():
             if key not in self.schema:
-                raise ParamError(origin, key, "unknown key" + _suggest(key, self.schema),
+                raise ParamError(origin, key,
+                                 "unknown key" + did_you_mean(key, self.schema, cutoff=0.5),
                                  "one of the keys `arcsec plant NAME` lists")
             spec, text = self.schema[key], text.strip()
             if not _read_text(origin, key, spec, text)[1]:
@@ -184,13 +185,8 @@ def _is_number(x) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
-def _suggest(key: str, valid) -> str:
-    close = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.5)
-    return f"; did you mean '{close[0]}'?" if close else ""
-
-
 def _unknown_key_message(key: str, valid) -> str:
-    return f"unknown parameter key '{key}'" + _suggest(key, valid)
+    return f"unknown parameter key '{key}'" + did_you_mean(key, valid, cutoff=0.5)
 
 
 def _split(file: str, key: str, spec: Spec, entry: dict) -> tuple[object, str]:
@@ -372,8 +368,8 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
                          ", ".join(sorted(schemas)))
     kind = meta["kind"]
     if not isinstance(kind, str) or kind not in schemas:
-        raise ParamError(file, "meta.kind", f"unknown kind {kind!r}" + _suggest(str(kind), schemas),
-                         ", ".join(sorted(schemas)))
+        raise ParamError(file, "meta.kind", f"unknown kind {kind!r}"
+                         + did_you_mean(str(kind), schemas, cutoff=0.5), ", ".join(sorted(schemas)))
     schema = schemas[kind]
     entries: dict[str, object] = {}
     for section, table in raw.items():
@@ -383,7 +379,7 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
             entries[f"{section}.{name}"] = entry
     for key in entries:
         if key not in schema:
-            raise ParamError(file, key, "unknown key" + _suggest(key, schema),
+            raise ParamError(file, key, "unknown key" + did_you_mean(key, schema, cutoff=0.5),
                              f"keys of kind '{kind}'")
     missing = [k for k in schema if k not in entries]
     if missing:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
+from arcsec.hints import did_you_mean
 from arcsec.plants.ips.six_body import build_floated_pallet, build_gimbal_system
 from arcsec.plants.ips.slewing_linear import build_slewing_linear
 from arcsec.plants.ips.two_body import build_two_body
@@ -123,11 +124,8 @@ def shared_params(name: str, overrides: Mapping[str, str] | None = None) -> Para
 
 def get_entry(name: str) -> PlantEntry:
     if name not in PLANTS:
-        import difflib
-
-        close = difflib.get_close_matches(name, list(PLANTS), n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise KeyError(f"unknown plant '{name}'{hint} (have: {', '.join(PLANTS)})")
+        raise KeyError(f"unknown plant '{name}'{did_you_mean(name, PLANTS)} "
+                       f"(have: {', '.join(PLANTS)})")
     return PLANTS[name]
 
 

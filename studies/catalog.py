@@ -33,10 +33,10 @@ TITLES: dict[str, str] = {
     "flex-codesign": "Least interface stiffness: bisection, CasADi co-design and LMI "
                      "certificates; bending filters; robust requirement",
     "iog-slewing": "IOG slewing, nonlinear three-body model (Section 5, Table 5-2)",
-    "spinup-errors": "Spin-up wobble, thrust-misalignment velocity dispersion and the error "
-                     "plan (seed 002)",
     "leveling-mechanism": "Leveling mechanism: balloon-shroud-gondola-capsule pendulum, two "
                           "actuator options",
+    "spinup-errors": "Spin-up wobble, thrust-misalignment velocity dispersion and the error "
+                     "plan (seed 002)",
     "payload-sensitivity": "Payload sensitivity of the IOG, SEPB and Floated Pallet over "
                            "sampled telescopes",
     "sensor-noise": "Sensor and actuator noise: RPE, APE and allowable levels for +-1 arcsec "
@@ -53,8 +53,6 @@ TITLES: dict[str, str] = {
 
 def unknown_study_message(name: str) -> str:
     """``unknown study; did you mean 'y'?`` for a name not in :data:`TITLES`."""
-    import difflib
+    from arcsec.hints import did_you_mean
 
-    close = difflib.get_close_matches(name, list(TITLES), n=1)
-    hint = f"; did you mean '{close[0]}'?" if close else ""
-    return f"unknown study{hint}"
+    return f"unknown study{did_you_mean(name, TITLES)}"

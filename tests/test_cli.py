@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import json
 import os
 import re
@@ -158,8 +159,10 @@ def test_run_prints_the_key_table_notes_and_comparison_counts(capsys, tmp_path, 
     assert any(line.split()[:5] == [first[0], first[1], f"{first[2]:.4g}", f"{first[3]:.4g}",
                                     f"{first[4]:.4g}"] for line in out)
     assert any(result["notes"][0][:40] in line for line in out)
-    n = len(result["seed_comparisons"])
-    assert f"seed comparisons: {n} reproduced" in out
+    counts = collections.Counter(c["status"] for c in result["seed_comparisons"])
+    (line,) = [line for line in out if line.startswith("seed comparisons: ")]
+    assert sorted(line.removeprefix("seed comparisons: ").split(", ")) == sorted(
+        f"{n} {status}" for status, n in counts.items())
     # progress: timestamped lines on standard error when it is not a terminal
     assert re.search(r"^\d\d:\d\d:\d\d gain-functions: running$", captured.err, re.M)
 

@@ -26,12 +26,12 @@ Statuses (what a comparison is, not only whether it agrees):
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 from dataclasses import dataclass, field
 
 import pandas as pd
 
+from arcsec.hints import did_you_mean
 from arcsec.plants.params import ParamError
 from arcsec.studies.framework.settings import parse_setting, type_hints
 
@@ -153,9 +153,7 @@ def apply_sets(config, sets: dict[str, str], origin: str = "--set"):
     changes = {}
     for key, text in sets.items():
         if key not in fields:
-            close = difflib.get_close_matches(key, list(fields), n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
-            raise ParamError(origin, key, f"unknown study setting{hint}",
+            raise ParamError(origin, key, f"unknown study setting{did_you_mean(key, fields)}",
                              ", ".join(fields) if fields else "this study has no settings")
         changes[key] = parse_setting(fields[key], hints[key], text, origin)
     return dataclasses.replace(config, **changes)

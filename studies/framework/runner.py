@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from arcsec.hints import did_you_mean
 from arcsec.plants.params import ParamError
 from arcsec.studies import calibration_targets
 from arcsec.studies.framework import cache, deps, provenance, register
@@ -48,11 +49,8 @@ def run_named(name: str, sets: dict[str, str] | None = None,
               use_cache: bool = False) -> StudyOutcome:
     """Run study ``name`` with ``--set`` style overrides; with ``use_cache`` reuse results."""
     if name not in STUDIES:
-        import difflib
-
-        close = difflib.get_close_matches(name, list(STUDIES), n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise KeyError(f"unknown study '{name}'{hint} (have: {', '.join(STUDIES)})")
+        raise KeyError(f"unknown study '{name}'{did_you_mean(name, STUDIES)} "
+                       f"(have: {', '.join(STUDIES)})")
     module = STUDIES[name]
     config = apply_sets(module.Config(), sets or {})
     key = cache.cache_key(name, config_dict(config))
