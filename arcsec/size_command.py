@@ -20,11 +20,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-from plants.params import ParamError
+from arcsec.plants.params import ParamError
 
 
 def _quantity(text: str, unit: str, what: str) -> float:
-    from plants.units import ureg
+    from arcsec.plants.units import ureg
 
     try:
         return float(ureg.Quantity(text).to(unit).magnitude)
@@ -35,7 +35,7 @@ def _quantity(text: str, unit: str, what: str) -> float:
 
 def _split_sets(pairs, plant: str) -> tuple[dict, dict]:
     """``--set`` pairs split into plant and calibration overrides (by the schema of the key)."""
-    from plants.registry import SCHEMAS, kind_of
+    from arcsec.plants.registry import SCHEMAS, kind_of
 
     plant_schema, cal_schema = SCHEMAS[kind_of(plant)], SCHEMAS[kind_of("calibration")]
     plant_ov, cal_ov = {}, {}
@@ -60,7 +60,7 @@ def _split_sets(pairs, plant: str) -> tuple[dict, dict]:
 
 
 def _files_used(plant: str) -> list[dict]:
-    from plants.registry import PLANTS, SHARED_PARAMS, kind_of, replacement_files
+    from arcsec.plants.registry import PLANTS, SHARED_PARAMS, kind_of, replacement_files
 
     replaced = replacement_files()
     out = []
@@ -119,9 +119,15 @@ def _print(record: dict) -> None:
 
 
 def _cmd_size(args) -> int:
-    from design.sizing import MarginFloors
-    from plants.registry import kind_of, replacing_each
-    from studies.ips_sizing import OPTIONS, SENSITIVITY_NAMES, size_option, sized_record, sizing_for
+    from arcsec.design.sizing import MarginFloors
+    from arcsec.plants.ips.sizing import (
+        OPTIONS,
+        SENSITIVITY_NAMES,
+        size_option,
+        sized_record,
+        sizing_for,
+    )
+    from arcsec.plants.registry import kind_of, replacing_each
 
     option = OPTIONS[args.option]
     expected = (kind_of(option.plant), kind_of("calibration"))
@@ -145,7 +151,7 @@ def _cmd_size(args) -> int:
 
 
 def _cmd_params(args) -> int:
-    from plants.params_template import template
+    from arcsec.plants.params_template import template
 
     text = template(args.name)
     if args.out is None:
@@ -162,8 +168,8 @@ def _cmd_params(args) -> int:
 
 def register(sub) -> None:
     """Add ``size`` and ``params`` to the ``arcsec`` subcommands."""
-    from plants.registry import PLANTS, SHARED_PARAMS
-    from studies.ips_sizing import OPTIONS
+    from arcsec.plants.ips.sizing import OPTIONS
+    from arcsec.plants.registry import PLANTS, SHARED_PARAMS
 
     p = sub.add_parser("size", help="least loop bandwidth and interface stiffness for the "
                        "pointing requirement, with margins")

@@ -20,9 +20,9 @@ import time
 import control
 import numpy as np
 
-import design.sizing as sizing
-from design.loops import free_eigenvalue_count
-from studies.ips_sizing import SENSITIVITY_NAMES, size_option, sizing_for
+import arcsec.design.sizing as sizing
+from arcsec.design.loops import free_eigenvalue_count
+from arcsec.plants.ips.sizing import SENSITIVITY_NAMES, size_option, sizing_for
 
 
 def _control_evaluate(problem, bandwidth_hz, stiffness, with_margins=True, full=False):

@@ -67,10 +67,16 @@ import control
 import numpy as np
 import scipy.optimize
 
-from .loops import PointingLoop, closed_loop_matrices, free_eigenvalue_count, loop_transfer
-from .lti import spectral_abscissa
-from .margins import loop_margins
-from .metrics import RAD_PER_ARCSEC, pointing_metrics
+from arcsec.design.constants import RAD_PER_ARCSEC
+from arcsec.design.loops import (
+    PointingLoop,
+    closed_loop_matrices,
+    free_eigenvalue_count,
+    loop_transfer,
+)
+from arcsec.design.lti import spectral_abscissa
+from arcsec.design.margins import loop_margins
+from arcsec.design.metrics import pointing_metrics
 
 Builder = Callable[[float, float], tuple[control.StateSpace, PointingLoop]]
 METRICS = ("peak", "rpe")
@@ -191,9 +197,9 @@ def _grid_margins(L, n_rigid: int, n_log: int = 300) -> tuple[float, float, floa
     bounded scalar optimisation. The reported margins are :func:`loop_margins`' (exact
     crossings); the search re-checks its answer with them.
     """
-    from .freqresp import SisoResponse, siso_abcd
-    from .locus import closed_loop_matrix
-    from .lti import flexible_eigenvalues
+    from arcsec.design.freqresp import SisoResponse, siso_abcd
+    from arcsec.design.locus import closed_loop_matrix
+    from arcsec.design.lti import flexible_eigenvalues
 
     A, B, C, D = siso_abcd(L, "sizing margins")
     A_cl = closed_loop_matrix(A, B, C, D)
@@ -313,7 +319,7 @@ def evaluate(problem: SizingProblem, bandwidth_hz: float, stiffness: float,
     outputs = list(plant.output_labels)
     rows = [outputs.index(name) for name in dist.error_outputs]
     inputs = [list(plant.input_labels).index(name) for name in dist.inputs]
-    from .timeresponse import simulate_profile
+    from arcsec.design.timeresponse import simulate_profile
 
     r = simulate_profile((A, B, C[rows], D[rows]), dist.profile, dist.t_end_s, dist.dt_s, inputs)
     error = problem.requirement.value(r.t, r.y)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import tomllib
 
-from .registry import PLANTS, SCHEMAS, SHARED_PARAMS, get_entry
+from arcsec.plants.registry import PLANTS, SCHEMAS, SHARED_PARAMS, get_entry
 
 
 def _value(v) -> str:

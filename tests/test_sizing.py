@@ -22,12 +22,10 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from design.disturbance import CrewMotionProfile
-from design.gains import table_gains
-from design.loops import Gyro, LoopChannel, PointingLoop, Torquer, loop_transfer
-from design.margins import loop_margins
-from design.metrics import RAD_PER_ARCSEC
-from design.sizing import (
+from arcsec.design.constants import RAD_PER_ARCSEC
+from arcsec.design.loops import Gyro, LoopChannel, PointingLoop, Torquer, loop_transfer
+from arcsec.design.margins import loop_margins
+from arcsec.design.sizing import (
     DISK,
     GAIN,
     PHASE,
@@ -40,7 +38,9 @@ from design.sizing import (
     margins_of,
     size,
 )
-from plants.second_order import SecondOrderModel
+from arcsec.plants.ips.crew import CrewMotionProfile
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.second_order import SecondOrderModel
 
 TERM = "interface"
 
@@ -284,7 +284,7 @@ def test_sensitivities_match_the_scaling_of_the_answer():
 
 def test_wrong_kind_params_exit_2(capsys):
     from arcsec.cli import main
-    from plants.registry import PLANTS
+    from arcsec.plants.registry import PLANTS
 
     assert main(["size", "iog", "--params", str(PLANTS["sepb"].params_file)]) == 2
     err = capsys.readouterr().err
@@ -293,7 +293,7 @@ def test_wrong_kind_params_exit_2(capsys):
 
 def test_params_once_per_kind(capsys, tmp_path):
     from arcsec.cli import main
-    from plants.registry import PLANTS
+    from arcsec.plants.registry import PLANTS
 
     f = str(PLANTS["iog"].params_file)
     assert main(["size", "iog", "--params", f, "--params", f]) == 2
@@ -303,8 +303,8 @@ def test_params_once_per_kind(capsys, tmp_path):
 @pytest.mark.parametrize("name", ["iog", "sepb", "fp", "calibration"])
 def test_params_template_loads_to_the_same_parameters(capsys, tmp_path, name):
     from arcsec.cli import main
-    from plants.params import load_params
-    from plants.registry import PLANTS, SCHEMAS, SHARED_PARAMS
+    from arcsec.plants.params import load_params
+    from arcsec.plants.registry import PLANTS, SCHEMAS, SHARED_PARAMS
 
     out = tmp_path / f"{name}.toml"
     assert main(["params", name, "--out", str(out)]) == 0
