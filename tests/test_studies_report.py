@@ -22,7 +22,8 @@ from arcsec.studies.ips import iog_two_body
 from arcsec.studies.registry import STUDIES
 
 #: Studies that go beyond the seed (co-design, filters, Section 7 effects): no seed number.
-BEYOND_THE_SEED = {"flex-codesign", "sensor-noise", "sampling-quantisation", "friction-wire",
+BEYOND_THE_SEED = {"sizing", "flex-codesign", "sensor-noise", "sampling-quantisation",
+                   "friction-wire",
                    "pointing-budget"}
 
 

@@ -9,7 +9,8 @@ motion with the margin floors (gain 6 dB, phase 30 deg, disk 0.5 on every
 loop break), re-checks the answer with python-control and gives the
 sensitivities to the main parameters. The seed fixes the bandwidth (IOG 2 Hz,
 SEPB and FP 1 Hz) and sizes one thing at a time without margins, so its
-numbers sit beside ours as the seed's answer to a different question.
+numbers sit beside ours, as text, as the seed's answer to a different question
+(no seed comparison is judged here: the seed states no sized design).
 
 The ``trade`` table is the interaction of the two: the least stiffness
 (stability and margins) at bandwidths above the sized one, and whether the
@@ -32,20 +33,19 @@ from arcsec.plants.ips.sizing import (
     sized_record,
     sizing_for,
 )
-from arcsec.studies.framework.base import SeedComparison, StudyResult, config_dict
+from arcsec.studies.framework.base import StudyResult, config_dict
 
 NAME = "sizing"
 TITLE = "Sizing: least loop bandwidth and interface stiffness for +-1 arcsec, per IPS option"
-REPRODUCES = ("seed000:H3", "seed000:H9", "seed000:H10")
+REPRODUCES = ("seed000:Section 4", "seed000:Section 6")
 
-#: The seed's loop bandwidth for 1 arcsec at each option's design point (Hz, source), where
-#: it states one; the IOG at 65 deg with nominal suspension needs "more than 2 Hz" (text).
+#: The seed's loop bandwidth for 1 arcsec at each option's design point, as the seed states it.
 SEED_BANDWIDTH = {
-    "iog": ("more than 2 Hz (L2774-2779)", None, "L2774-2779"),
-    "iog-soft": ("2 Hz (H3, L2779-2795)", 2.0, "H3, L2779-2795"),
-    "sepb-telescope": ("1 Hz at 3.2 cm (H9)", 1.0, "H9, L3143"),
-    "sepb-gimbal": ("1 Hz at 3.2 cm (H9)", 1.0, "H9, L3143"),
-    "fp": ("1 Hz (H10)", 1.0, "H10, L3148-3152"),
+    "iog": "more than 2 Hz (L2774-2779)",
+    "iog-soft": "2 Hz gives 0.5 arcsec (H3, L2779-2795)",
+    "sepb-telescope": "1 Hz at 3.2 cm (H9, L3143)",
+    "sepb-gimbal": "1 Hz at 3.2 cm (H9, L3143)",
+    "fp": "1 Hz (H10, L3148-3152)",
 }
 #: The seed's Table 4-1 interface frequency for the same interface and gyros (its bandwidth).
 SEED_INTERFACE = {
@@ -53,8 +53,6 @@ SEED_INTERFACE = {
     "sepb-telescope": "6.0 Hz neutral at 1 Hz (H13)",
     "sepb-gimbal": "3.0 Hz for 1 arcsec at 1 Hz (H13)", "fp": "0.5 Hz for 1 arcsec (H14, case 3)",
 }
-WHY_OFF = ("the seed fixes its bandwidth and checks no margins; this is the least bandwidth "
-           "with the margin floors and the interface sized with it")
 
 
 @dataclass(frozen=True)
@@ -93,7 +91,7 @@ def _row(key: str, s, r, rec: dict) -> dict:
     d = rec["design_point"]
     row = {"option": key, "design point": d["label"],
            "sensor": d["sensor_location"], "sized interface": d["sized_interface"],
-           "seed bandwidth for 1 arcsec": SEED_BANDWIDTH[key][0],
+           "seed bandwidth for 1 arcsec": SEED_BANDWIDTH[key],
            "seed interface (Table 4-1)": SEED_INTERFACE[key]}
     if not r.feasible:
         why = f"not achievable: {r.infeasible_reason}"
@@ -158,12 +156,6 @@ def run(config: Config) -> StudyResult:
     result.add_table("trade", "Trade curve: least interface frequency (Hz) for stability and "
                      "the margin floors at bandwidths (Hz) above the sized one, and the error "
                      "(arcsec) there", pd.DataFrame(trade))
-    for key, (_, r, _) in sized.items():
-        text, seed, source = SEED_BANDWIDTH[key]
-        if seed is not None and r.feasible:
-            result.comparisons.append(SeedComparison.judged(
-                f"{key}: loop bandwidth for 1 arcsec", seed, r.bandwidth_hz, "Hz", 0.15, source,
-                WHY_OFF))
     result.notes.append(
         "Method: " + next(iter(sized.values()))[1].method + ". The interface sized is the one "
         "Table 4-1 sizes (5-6 gimbal-telescope for IOG and SEPB, 2-3 pallet for the Floated "
