@@ -151,11 +151,12 @@ def run(config: Config) -> StudyResult:
                           "bandwidth_hz": t.bandwidth_hz,
                           "least_interface_hz": s.interface_hz(t.stiffness)
                           if math.isfinite(t.stiffness) else "none in range",
-                          "binding": t.binding, "error_arcsec": t.error_rad / RAD_PER_ARCSEC,
-                          "meets_requirement": "yes" if t.meets_requirement else "no"})
-    result.add_table("trade", "Trade curve: least interface frequency (Hz) for stability and "
-                     "the margin floors at bandwidths (Hz) above the sized one, and the error "
-                     "(arcsec) there", pd.DataFrame(trade))
+                          "binding": t.binding,
+                          "error_arcsec": t.error_rad / RAD_PER_ARCSEC
+                          if math.isfinite(t.error_rad) else "no design in range"})
+    result.add_table("trade", "Trade curve: least interface frequency (Hz) meeting every "
+                     "constraint at bandwidths (Hz) above the sized one, and the error (arcsec) "
+                     "there", pd.DataFrame(trade))
     result.notes.append(
         "Method: " + next(iter(sized.values()))[1].method + ". The interface sized is the one "
         "Table 4-1 sizes (5-6 gimbal-telescope for IOG and SEPB, 2-3 pallet for the Floated "
