@@ -696,6 +696,10 @@ def _sensitivities(problem: SizingProblem, point: _Point,
 
     def g(prob, ff, pp):
         e = evaluate(prob, ff, pp, True)
+        if e.margins is None and e.failed == REQUIREMENT and prob.floors is not None:
+            plant, loop = prob.build(ff, pp)  # the margins too, though the requirement fails
+            e = replace(e, margins=margins_of(plant, loop, prob.floors.break_points,
+                                              full=False))
         return np.array([constraint_slack(prob, e, c) for c in active])
 
     out = {name: {"bandwidth": 0.0, **({"stiffness": 0.0} if sized_p else {})}
