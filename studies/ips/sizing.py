@@ -127,19 +127,25 @@ def run(config: Config) -> StudyResult:
                                              if isinstance(v, list) else v)
                                           for k, v in d.items() if k not in ("option",)}})
     result.add_table("design_points", "Every parameter fixing each design point (SI: deg, "
-                     "N/m, Hz, m, N)", pd.DataFrame(points).astype(str))
+                     "N/m, Hz, m, N)", pd.DataFrame(points).fillna("n/a for this plant")
+                     .astype(str))
     sens = []
     for key, (_, r, _) in sized.items():
         for name in SENSITIVITY_NAMES if config.sensitivities else ():
             value = r.sensitivities.get(name)
+
+            def cell(axis, value=value):
+                if not value:
+                    return "no design"
+                x = value[axis]
+                return x if math.isfinite(x) else "not defined (the step leaves the stable side)"
+
             sens.append({"option": key, "parameter": name,
-                         "d log bandwidth / d log parameter": value["bandwidth"] if value
-                         else "no design",
-                         "d log stiffness / d log parameter": value["stiffness"] if value
-                         else "no design"})
+                         "d log bandwidth / d log parameter": cell("bandwidth"),
+                         "d log stiffness / d log parameter": cell("stiffness")})
     if sens:
         result.add_table("sensitivities", "Sensitivity of the sized bandwidth and stiffness "
-                         "factor to +5 % in each parameter (d log / d log, -)", pd.DataFrame(sens))
+                         "factor to each parameter (d log / d log, -)", pd.DataFrame(sens))
     trade = []
     for key, (s, r, _) in sized.items():
         if not r.feasible:
@@ -161,7 +167,8 @@ def run(config: Config) -> StudyResult:
         "Method: " + next(iter(sized.values()))[1].method + ". The interface sized is the one "
         "Table 4-1 sizes (5-6 gimbal-telescope for IOG and SEPB, 2-3 pallet for the Floated "
         "Pallet); its stiffness scales at constant damping ratio from the parameter file. "
-        "Sensitivities are one-sided over +5 % under the nominal binding constraints.")
+        "Sensitivities: implicit-function theorem on the constraints binding at the answer, "
+        "forward differences over 2 %.")
     for key, (_, r, rec) in sized.items():
         if r.feasible:
             result.notes.append(
