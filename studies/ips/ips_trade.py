@@ -132,8 +132,17 @@ def _leveling_rows(leveling) -> list[dict]:
     return rows
 
 
+def _interface_text(r: dict) -> str:
+    """The sized interface in words (the search floor means no stiffness is needed)."""
+    if "search floor" in r["binding (bandwidth; stiffness)"].split(";")[-1]:
+        return (f"any {r['sized interface']} interface above the "
+                f"{r['sized interface frequency (Hz)']:.3g} Hz search floor")
+    return f"a {r['sized interface frequency (Hz)']:.3g} Hz {r['sized interface']} interface"
+
+
 def _conclusion(rows: list[dict]) -> str:
-    """One paragraph from the numbers: the option with the most bandwidth margin, the others."""
+    """One paragraph from the numbers: the option with the most bandwidth margin (its seed
+    design bandwidth over its sized one), what the others need, the leveling verdicts."""
     pointing = [r for r in rows if not isinstance(r["bandwidth margin (seed design / sized)"],
                                                  str)]
     if not pointing:
@@ -142,18 +151,17 @@ def _conclusion(rows: list[dict]) -> str:
     others = [r for r in rows if r is not best and r["option"].split(",")[0] in
               ("IOG", "SEPB", "Floated Pallet")]
     needs = "; ".join(
-        f"{r['option']} needs {r['sized bandwidth (Hz)']:.3g} Hz and a "
-        f"{r['sized interface frequency (Hz)']:.3g} Hz {r['sized interface']} interface"
+        f"{r['option']} needs {r['sized bandwidth (Hz)']:.3g} Hz and {_interface_text(r)}"
         if not isinstance(r["sized bandwidth (Hz)"], str) else
         f"{r['option']} cannot meet it in the searched ranges" for r in others)
     level = [r for r in rows if r["option"].startswith("leveling")]
     level_text = " ".join(f"The {r['option']} {r['verdict'].split(';')[0]} "
                           f"({r['verdict'].split(': ')[-1]})." for r in level)
+    ratio = best["bandwidth margin (seed design / sized)"]
     return (f"{best['option']} meets +-1 arcsec with the most margin: "
-            f"{best['sized bandwidth (Hz)']:.3g} Hz suffices with a "
-            f"{best['sized interface frequency (Hz)']:.3g} Hz {best['sized interface']} "
-            f"interface, {best['bandwidth margin (seed design / sized)']:.3g} times below its "
-            f"seed design bandwidth, with gain, phase and disk margins "
+            f"{best['sized bandwidth (Hz)']:.3g} Hz suffices with {_interface_text(best)}, "
+            f"so its seed design bandwidth ({ratio * best['sized bandwidth (Hz)']:.3g} Hz) is "
+            f"{ratio:.3g} times what it needs, with gain, phase and disk margins "
             f"{best['gain margin (dB)']:.3g} dB, {best['phase margin (deg)']:.3g} deg and "
             f"{best['disk margin']:.3g}. The others, at their sized designs with the same "
             f"floors: {needs}. {level_text} The pointing budgets (noise, sampling, friction) "
