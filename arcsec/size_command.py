@@ -20,10 +20,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from arcsec.plants.params import ParamError
-
 
 def _quantity(text: str, unit: str, what: str) -> float:
+    from arcsec.plants.params import ParamError
     from arcsec.plants.units import ureg
 
     try:
@@ -35,6 +34,7 @@ def _quantity(text: str, unit: str, what: str) -> float:
 
 def _split_sets(pairs, plant: str) -> tuple[dict, dict]:
     """``--set`` pairs split into plant and calibration overrides (by the schema of the key)."""
+    from arcsec.plants.params import ParamError
     from arcsec.plants.registry import SCHEMAS, kind_of
 
     plant_schema, cal_schema = SCHEMAS[kind_of(plant)], SCHEMAS[kind_of("calibration")]
@@ -129,6 +129,12 @@ def _cmd_size(args) -> int:
     )
     from arcsec.plants.registry import kind_of, replacing_each
 
+    if args.option not in OPTIONS:
+        from arcsec.hints import did_you_mean
+        from arcsec.plants.params import ParamError
+
+        raise ParamError("arcsec size", "OPTION", f"unknown option '{args.option}'"
+                         + did_you_mean(args.option, OPTIONS), ", ".join(OPTIONS))
     option = OPTIONS[args.option]
     expected = (kind_of(option.plant), kind_of("calibration"))
     requirement = _quantity(args.requirement, "arcsec", "--requirement")
@@ -152,7 +158,15 @@ def _cmd_size(args) -> int:
 
 def _cmd_params(args) -> int:
     from arcsec.plants.params_template import template
+    from arcsec.plants.registry import PLANTS, SHARED_PARAMS
 
+    if args.name not in PLANTS and args.name not in SHARED_PARAMS:
+        from arcsec.hints import did_you_mean
+        from arcsec.plants.params import ParamError
+
+        names = [*PLANTS, *SHARED_PARAMS]
+        raise ParamError("arcsec params", "NAME", f"unknown parameter set '{args.name}'"
+                         + did_you_mean(args.name, names), ", ".join(names))
     text = template(args.name)
     if args.out is None:
         sys.stdout.write(text)
@@ -166,15 +180,29 @@ def _cmd_params(args) -> int:
     return 0
 
 
-def register(sub) -> None:
-    """Add ``size`` and ``params`` to the ``arcsec`` subcommands."""
+def _options_text() -> str:
     from arcsec.plants.ips.sizing import OPTIONS
+
+    return "options:\n" + "\n".join(f"  {k:<16} {o.label}" for k, o in OPTIONS.items())
+
+
+def _params_names_text() -> str:
     from arcsec.plants.registry import PLANTS, SHARED_PARAMS
 
+    return ("parameter sets:\n" + "\n".join(f"  {e.name:<22} {e.description}"
+                                             for e in PLANTS.values())
+            + "".join(f"\n  {name:<22} shared parameter set" for name in SHARED_PARAMS))
+
+
+def register(sub) -> None:
+    """Add ``size`` and ``params`` to the ``arcsec`` subcommands (nothing heavy imported)."""
+    import argparse
+
     p = sub.add_parser("size", help="least loop bandwidth and interface stiffness for the "
-                       "pointing requirement, with margins")
-    p.add_argument("option", choices=list(OPTIONS), metavar="OPTION",
-                   help="; ".join(f"{k}: {o.label}" for k, o in OPTIONS.items()))
+                       "pointing requirement, with margins",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.epilog_fn = _options_text
+    p.add_argument("option", metavar="OPTION", help="an IPS option (listed below)")
     p.add_argument("--params", metavar="FILE", action="append",
                    help="parameter file (TOML); once per kind (the option's plant, calibration)")
     p.add_argument("--set", metavar="KEY=VALUE", action="append",
@@ -193,8 +221,9 @@ def register(sub) -> None:
     p.add_argument("--no-sensitivities", action="store_true", help="skip the sensitivities")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_size)
-    q = sub.add_parser("params", help="write a commented template of a plant's parameter file")
-    q.add_argument("name", choices=[*PLANTS, *SHARED_PARAMS], metavar="NAME",
-                   help="one of: " + ", ".join([*PLANTS, *SHARED_PARAMS]))
+    q = sub.add_parser("params", help="write a commented template of a plant's parameter file",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    q.epilog_fn = _params_names_text
+    q.add_argument("name", metavar="NAME", help="a plant or shared parameter set (listed below)")
     q.add_argument("--out", "-o", metavar="FILE", help="write to FILE (default: stdout)")
     q.set_defaults(func=_cmd_params)

@@ -47,6 +47,8 @@ TITLES: dict[str, str] = {
                      "(Section 7)",
     "pointing-budget": "Combined pointing budget: crew motion, noise, sampling, quantisation, "
                        "friction",
+    "sizing": "Sizing: least loop bandwidth and interface stiffness for +-1 arcsec, per IPS "
+              "option",
     "ips-trade": "Summary trade: IOG, SEPB and Floated Pallet (Tables 6-1 to 6-5)",
 }
 
