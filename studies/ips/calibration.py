@@ -34,79 +34,34 @@ offset of the SEPB is ``r4`` along the optical axis. The Floated Pallet loop
 senses and actuates on body 2 with gains on J2 + J3 (ref. 11.5).
 
 The fitted values live in ``plants/params/calibration.toml``; the study checks
-that the file holds them and ``arcsec calibrate --write`` rewrites it.
+that the file holds them and ``arcsec calibrate --write`` rewrites it. The targets,
+residuals and solver are in :mod:`arcsec.studies.ips.calibration_fit` (shared with
+the ``calibration-validation`` study).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
-import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from arcsec.plants.ips.loops import (
-    SensorActuator,
-    calibrated,
-    closed_ips,
-    crew_direction,
-    peak_los_arcsec,
-)
+from arcsec.plants.ips.loops import SensorActuator, calibrated
 from arcsec.plants.registry import SHARED_PARAMS
-from arcsec.studies import calibration_targets
 from arcsec.studies.framework.base import SeedComparison, StudyResult, config_dict
-from arcsec.studies.ips.interface_rows import ROW, table_4_1_residuals
+from arcsec.studies.ips.calibration_fit import (
+    TABLE_4_1_FITTED,
+    TABLE_4_1_REPORTED,
+    TARGETS,
+    fit_constants,
+    frequency_log_ratios,
+)
+from arcsec.studies.ips.interface_rows import ROW
 
 NAME = "calibration"
 TITLE = "Calibration of the lost crew-force amplitude and sensor/actuator dynamics"
 REPRODUCES = ("seed000:H1", "seed000:H2", "seed000:H3", "seed000:H9", "seed000:H10")
-
-SOFT_SUSPENSION = {"suspension_34.K": "[125, 125, 125] N/m",
-                   "suspension_34.D": "[59.93, 59.93, 59.93] N*s/m"}
-BOUNDS_HZ = {"gyro_hz": (5.0, 50.0), "torquer_hz": (5.0, 100.0), "cmg_hz": (2.0, 20.0)}
-
-
-@dataclass(frozen=True)
-class Target:
-    """One seed result used as a calibration target: a case and its peak error (arcsec)."""
-
-    item: str
-    plant: str
-    overrides: tuple[tuple[str, str], ...]
-    bandwidth_hz: float
-    look_angle_deg: float
-    seed_arcsec: float
-    source: str
-    placement: tuple[tuple[str, str], ...] = ()
-
-    def peak_per_newton(self, sa: SensorActuator) -> float:
-        unit = dataclasses.replace(sa, crew_amplitude_n=1.0)
-        closed = closed_ips(self.plant, dict(self.overrides), self.bandwidth_hz, unit,
-                            **dict(self.placement))
-        return peak_los_arcsec(closed, unit.profile(crew_direction(self.look_angle_deg)))
-
-
-TARGETS = (
-    Target("H1", "iog", (("pointing.look_angle", "0 deg"),), 2.0, 0.0, 1.0, "L2671-2674"),
-    Target("H2", "iog", (("pointing.look_angle", "65 deg"),), 2.0, 65.0, 9.0, "L2776-2777"),
-    Target("H3", "iog", (("pointing.look_angle", "65 deg"), *SOFT_SUSPENSION.items()), 2.0,
-           65.0, 0.5, "L2785-2795"),
-    Target("H9 (1 Hz, 3.2 cm)", "sepb", (("geometry.r4", "[0, 0, 3.2] cm"),), 1.0, 0.0, 1.0,
-           "L3143"),
-    Target("H9 (2 Hz, 8.9 cm)", "sepb", (("geometry.r4", "[0, 0, 8.9] cm"),), 2.0, 0.0, 1.0,
-           "L3143"),
-    Target("H10", "fp", (), 1.0, 0.0, 1.0, "L3148-3152",
-           (("sensor_body", "pallet_a"), ("actuator", "cmg2"))),
-)
-
-
-#: Table 4-1 neutral-stability rows fitted (see the module docstring for the SEPB gimbal row).
-TABLE_4_1_FITTED = calibration_targets.TABLE_4_1
-if tuple(t.item for t in TARGETS) != calibration_targets.RIGID:
-    raise ImportError("calibration TARGETS and arcsec.studies.calibration_targets.RIGID differ")
-TABLE_4_1_REPORTED = ("sepb-gimbal",)
 
 
 @dataclass(frozen=True)
@@ -114,34 +69,9 @@ class Config:
     max_evaluations: int = 40
 
 
-def _with(sa: SensorActuator, x: np.ndarray) -> SensorActuator:
-    return dataclasses.replace(sa, **dict(zip(BOUNDS_HZ, np.exp(x).tolist(), strict=True)))
-
-
-def _frequency_log_ratios(sa: SensorActuator, keys) -> dict[str, float]:
-    """``log(f_ours / f_seed)`` of the neutral interface frequency of Table 4-1 rows."""
-    return {k: 0.5 * v for k, v in table_4_1_residuals(sa, [ROW[k] for k in keys]).items()}
-
-
 def fit(config: Config) -> tuple[SensorActuator, dict[str, float], scipy.optimize.OptimizeResult]:
     """Fit the sensor/actuator constants and B; return them, per-newton peaks and the solver."""
-    start = calibrated()
-
-    def residuals(x):
-        sa = _with(start, x)
-        peaks = [t.peak_per_newton(sa) for t in TARGETS]
-        rigid = [math.log(p / peaks[0]) - math.log(t.seed_arcsec / TARGETS[0].seed_arcsec)
-                 for p, t in zip(peaks[1:], TARGETS[1:], strict=True)]
-        return rigid + list(_frequency_log_ratios(sa, TABLE_4_1_FITTED).values())
-
-    lo, hi = zip(*BOUNDS_HZ.values(), strict=True)
-    x0 = np.log([getattr(start, k) for k in BOUNDS_HZ])
-    sol = scipy.optimize.least_squares(residuals, x0, bounds=(np.log(lo), np.log(hi)),
-                                       max_nfev=config.max_evaluations, diff_step=0.05)
-    sa = _with(start, sol.x)
-    peaks = {t.item: t.peak_per_newton(sa) for t in TARGETS}
-    amplitude = TARGETS[0].seed_arcsec / peaks["H1"]
-    return dataclasses.replace(sa, crew_amplitude_n=amplitude), peaks, sol
+    return fit_constants(config.max_evaluations)
 
 
 def run(config: Config) -> StudyResult:
@@ -160,7 +90,7 @@ def run(config: Config) -> StudyResult:
     result.add_table("targets", "Calibration targets: seed and calibrated peak errors (arcsec)",
                      pd.DataFrame(rows))
     flex_rows = []
-    for key, log_ratio in _frequency_log_ratios(
+    for key, log_ratio in frequency_log_ratios(
             sa, TABLE_4_1_FITTED + TABLE_4_1_REPORTED).items():
         row = ROW[key]
         ratio = math.exp(log_ratio)
