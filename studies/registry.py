@@ -6,6 +6,7 @@ from types import ModuleType
 
 from arcsec.studies.ips import (
     calibration,
+    calibration_validation,
     crew_spectrum,
     flex_codesign,
     flex_single_axis,
@@ -20,6 +21,7 @@ from arcsec.studies.ips import (
     iog_suspension,
     iog_two_body,
     ips_trade,
+    ocr_readings,
     payload_sensitivity,
     plant_checks,
     pointing_budget,
@@ -36,4 +38,4 @@ STUDIES: dict[str, ModuleType] = {m.NAME: m for m in (
     iog_suspension, iog_moment_arm, iog_two_body, iog_six_body_stability, sepb_cm_offset,
     fp_pointing, flex_single_axis, flex_table_4_1, flex_codesign, iog_slewing, leveling,
     spinup_errors, payload_sensitivity, sensor_noise, sampling_quantisation, friction_wire,
-    pointing_budget, ips_trade)}
+    pointing_budget, calibration_validation, ocr_readings, ips_trade)}

@@ -153,8 +153,9 @@ def gimbal_loop(p: ParamSet, bandwidth_hz: float, sa: SensorActuator,
 
 
 def pallet_loop(p: ParamSet, bandwidth_hz: float, sa: SensorActuator,
-                sensor_body: str = "pallet_b", actuator: str = "cmg3") -> PointingLoop:
-    """CMG loop of the Floated Pallet (3 pallet axes), gains on J2 + J3.
+                sensor_body: str = "pallet_b", actuator: str = "cmg3",
+                gain_inertia=None) -> PointingLoop:
+    """CMG loop of the Floated Pallet (3 pallet axes), gains on J2 + J3 by default.
 
     Parameters
     ----------
@@ -168,6 +169,9 @@ def pallet_loop(p: ParamSet, bandwidth_hz: float, sa: SensorActuator,
         Body whose rates the gyros read.
     actuator : str, optional
         Name prefix of the CMG torque inputs.
+    gain_inertia : sequence of float, optional
+        Principal inertias (kg*m^2) the Table 2-4 gains are set on; default ``J2 + J3``
+        (ref. 11.5: the seed does not say which inertia it used).
 
     Returns
     -------
@@ -175,7 +179,7 @@ def pallet_loop(p: ParamSet, bandwidth_hz: float, sa: SensorActuator,
         Three channels from ``<sensor_body>_omega_<ax>`` (rad/s) to ``<actuator>_T<ax>``
         (N*m) with gyro and CMG dynamics.
     """
-    J = p["inertia.J2"] + p["inertia.J3"]
+    J = p["inertia.J2"] + p["inertia.J3"] if gain_inertia is None else gain_inertia
     return PointingLoop(tuple(
         LoopChannel(f"{sensor_body}_omega_{a}", f"{actuator}_T{a}",
                     table_gains(J[i], bandwidth_hz), Gyro(sa.gyro_hz, sa.gyro_damping),

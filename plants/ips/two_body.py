@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from arcsec.design.gains import PIDGains
+from arcsec.design.loops import LoopChannel, PointingLoop
 from arcsec.plants.ips.six_body import _isolator_offsets
 from arcsec.plants.multibody import GROUND, Assembly
 from arcsec.plants.params import ParamSet
@@ -56,3 +58,26 @@ def build_two_body(p: ParamSet) -> SecondOrderModel:
     asm.add_angle_outputs("telescope", "telescope")
     asm.add_point_outputs("pedestal_cm", "pedestal", c1)
     return asm.assemble()
+
+
+def rate_loop(p: ParamSet, integral: bool = True) -> PointingLoop:
+    """The Table 3-1 PID loop of the two-body model: telescope rates to hinge torques.
+
+    Parameters
+    ----------
+    p : ParamSet
+        A ``two-body`` parameter set; its ``control.K_R`` (N*m*s/rad), ``control.K_P``
+        (N*m/rad) and ``control.K_I`` (N*m/(rad*s)) give the gains per axis.
+    integral : bool, optional
+        Keep the integral gain (False sets K_I to 0).
+
+    Returns
+    -------
+    PointingLoop
+        Three ideal channels from ``telescope_omega_<ax>`` (rad/s) to ``hinge_T<ax>`` (N*m).
+    """
+    return PointingLoop(tuple(
+        LoopChannel(f"telescope_omega_{a}", f"hinge_T{a}",
+                    PIDGains(p["control.K_R"][i], p["control.K_P"][i],
+                             p["control.K_I"][i] if integral else 0.0))
+        for i, a in enumerate("xyz")))

@@ -14,17 +14,14 @@ import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from arcsec.design.gains import PIDGains
 from arcsec.design.loops import (
-    LoopChannel,
-    PointingLoop,
     closed_loop_matrices,
     free_eigenvalue_count,
 )
 from arcsec.design.lti import flexible_eigenvalues
 from arcsec.design.routh import routh_array
 from arcsec.design.structure import block_containing, coupled_sets, triangular_blocks
-from arcsec.plants.ips.two_body import build_two_body
+from arcsec.plants.ips.two_body import build_two_body, rate_loop
 from arcsec.plants.registry import plant_params
 from arcsec.studies.framework.base import DEVIATES, SeedComparison, StudyResult, config_dict
 
@@ -37,14 +34,6 @@ REPRODUCES = ("seed000:H7", "seed000:Table 3-1")
 class Config:
     stiffness_factors: tuple[float, ...] = (0.05, 0.5, 0.8, 0.9, 1.0, 2.0, 5.0, 10.0, 12.0, 15.0)
     damping_factors: tuple[float, ...] = (1.0, 1.2, 1.5, 2.0)
-
-
-def _loop(p, integral: bool = True) -> PointingLoop:
-    return PointingLoop(tuple(
-        LoopChannel(f"telescope_omega_{a}", f"hinge_T{a}",
-                    PIDGains(p["control.K_R"][i], p["control.K_P"][i],
-                             p["control.K_I"][i] if integral else 0.0))
-        for i, a in enumerate("xyz")))
 
 
 def _abscissa(model, loop) -> tuple[float, np.ndarray]:
@@ -104,7 +93,7 @@ def run(config: Config) -> StudyResult:
     result = StudyResult(NAME, TITLE, REPRODUCES, config_dict(config))
     p = plant_params("iog-two-body")
     model = build_two_body(p)
-    loop = _loop(p)
+    loop = rate_loop(p)
     A = closed_loop_matrices(model.to_statespace(), loop)[0]
     names = list(model.states) + [f"ctrl{i}" for i in range(A.shape[0] - len(model.states))]
     blocks = triangular_blocks(A, names)
@@ -157,7 +146,7 @@ def run(config: Config) -> StudyResult:
             sweep.append({"case": "", "stiffness_factor": kf, "damping_factor": df,
                           "set1_max_re_per_s": a["set 1"], "set2_max_re_per_s": a["set 2"],
                           "set1_stable": a["set 1"] < 0, "all_stable": max(a.values()) < 0})
-    a = _set_abscissae(model, _loop(p, integral=False))
+    a = _set_abscissae(model, rate_loop(p, integral=False))
     sweep.append({"case": "K_I = 0", "stiffness_factor": 1.0, "damping_factor": 1.0,
                   "set1_max_re_per_s": a["set 1"], "set2_max_re_per_s": a["set 2"],
                   "set1_stable": a["set 1"] < 0, "all_stable": max(a.values()) < 0})
