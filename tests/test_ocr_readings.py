@@ -70,9 +70,9 @@ def test_readings_against_independent_paths(result):
     assert values["sepb-lever-arms", "r1 = 2 m, RE40 = 2 m", "H9 1 Hz, 3.2 cm"] == \
         pytest.approx(sepb_peak_arcsec(3.2, 1.0, sa), rel=1e-12)
     j3y = plant_params("fp")["inertia.J3"][1]
-    for k in (1.44e8, 1.73e8, 1.173e8):
-        assert values["fp-8hz-stiffness", f"k = {k:.4g}", "FP case 2 frequency from k and J3y"] \
-            == pytest.approx(math.sqrt(k / j3y) / (2 * math.pi), rel=1e-12)
+    for k in ("1.44e8", "1.73e8", "1.173e8"):
+        assert values["fp-8hz-stiffness", f"k = {k}", "FP case 2 frequency from k and J3y"] \
+            == pytest.approx(math.sqrt(float(k) / j3y) / (2 * math.pi), rel=1e-12)
 
 
 def test_arithmetic_flags_are_consistency_checks(result):

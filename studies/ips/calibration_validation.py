@@ -255,7 +255,7 @@ def run(config: Config) -> StudyResult:
         loo_rows.append(row)
     log_b = float(np.mean([math.log(t.seed_arcsec / q0[t.item]) for t in TARGETS[1:]]))
     h1_error = math.log(q0["H1"] * math.exp(log_b) / TARGETS[0].seed_arcsec)
-    loo_rows.append({"target": "H1", "fitted_residual": 0.0, "leverage": 1.0,
+    loo_rows.append({"target": "H1", "fitted_residual": 0.0, "leverage": math.nan,
                      "loo_linearised": h1_error, "loo_refit": math.nan, "refit_nfev": 0,
                      "refit_status": "", **{f"refit_{k}": math.nan for k in FREE}})
     loo = pd.DataFrame(loo_rows)

@@ -225,8 +225,8 @@ def _fp_gain_inertia(sa: SensorActuator, with_bandwidth: bool) -> dict[str, list
 
         values = [Value("H10 FP 1 Hz", peak(1.0), 1.0)]
         if with_bandwidth and math.isfinite(values[0].ours):
-            values.append(Value("FP bandwidth for 1 arcsec", bandwidth_for(peak, lo_hz=0.02),
-                                None, "Hz"))
+            values.append(Value("FP least bandwidth meeting 1 arcsec (an unstable loop does not)",
+                                bandwidth_for(peak, lo_hz=0.02), None, "Hz"))
         out[f"gains on {name}"] = values
     return out
 
