@@ -116,3 +116,28 @@ def test_every_comparison_has_a_register_entry_or_states_its_tolerance(outcomes)
             assert (name, c.item) in listed or c.tolerance_basis, (name, c.item)
     stale = set(listed) - seen
     assert not stale, sorted(stale)
+
+
+def test_scoreboard_counts_by_seed_and_status():
+    from arcsec.studies.framework.scoreboard import counts
+
+    a = StudyResult("a", "t", ("seed000:H1",), {})
+    a.comparisons += [SeedComparison("x", 1, 1, "-", 0.1, "s"),
+                      SeedComparison("y", 1, 1, "-", 0.1, "s", status=FITTED, note="n")]
+    b = StudyResult("b", "t", ("seed002:Table 1",), {})
+    b.comparisons += [SeedComparison("z", 1, 3, "-", 0.1, "s", status=DEVIATES, note="n")]
+    table = counts([a, b])
+    assert table.loc["seed000", REPRODUCED] == 1 and table.loc["seed000", FITTED] == 1
+    assert table.loc["seed002", DEVIATES] == 1 and table.loc["seed002", REPRODUCED] == 0
+    assert table.loc["all", "total"] == 3 and list(table.columns)[-1] == "total"
+
+
+@pytest.mark.slow
+def test_readme_scoreboard_is_the_current_one(outcomes):
+    from pathlib import Path
+
+    from arcsec.studies.framework.scoreboard import counts, markdown
+
+    table = counts(o.result for o in outcomes.values() if o.result is not None)
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert markdown(table) in readme, markdown(table)
