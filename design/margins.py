@@ -6,8 +6,11 @@ loop is ``feedback(L, 1)``, ``S = 1/(1 + L)`` and ``T = L/(1 + L)``.
 :func:`loop_margins` evaluates ``L(jω)`` with :class:`design.freqresp.SisoResponse`
 on a grid that resolves every lightly damped pole and zero, reports every gain
 crossover (``|L| = 1``) and every phase crossover (``∠L = -180° mod 360°``),
-each refined by Brent's method on the exact response to 1e-12 relative in
-frequency, and the peaks of ``|S|``, ``|T|`` and of the disk-margin function
+each refined by safeguarded Newton steps on the exact response
+(:meth:`design.freqresp.SisoResponse.at`, iteratively refined against the
+original matrices) to 1e-12 relative in frequency (phase crossings where
+``|L|`` is below :data:`MAGNITUDE_FLOOR` are dropped as numerically
+meaningless), and the peaks of ``|S|``, ``|T|`` and of the disk-margin function
 ``|S + (σ - 1)/2|`` (Seiler, Packard & Gahinet, "An introduction to disk
 margins", IEEE CSM 2020), refined by bounded scalar optimisation. Stability is
 decided from the eigenvalues of the closed-loop state matrix, never from the grid.
@@ -34,6 +37,15 @@ _BRENT = {"xtol": np.finfo(float).tiny, "rtol": 1e-12}
 _PEAK_CANDIDATE_RATIO = 0.9  # grid local maxima within 10 % of the grid maximum are refined
 # Grid dips of log|L| or sin(∠L) closer to zero than this are checked for hidden crossing pairs.
 _TANGENCY_BAND = 0.1
+#: Phase crossings where |L| is below this are not reported: a gain margin above 1e12
+#: (240 dB) is numerically meaningless, the response there being at the rounding level of
+#: the model's data (e.g. the 5e-17 roll-off of a flexible loop at 12.9 kHz).
+MAGNITUDE_FLOOR = 1e-12
+#: Newton refinement of crossings: relative step at convergence, and the step budget.
+_NEWTON_RTOL = 1e-13
+_NEWTON_MAX = 12
+#: Grid values below this are at the rounding level of the unrefined scan.
+_SCAN_NOISE = 1e-8
 
 
 _CROSSING_COLUMNS = ("kind", "freq_rad_s", "freq_hz", "magnitude", "phase_deg",
@@ -245,12 +257,7 @@ def _crossing(kind: str, omega: float, value: complex) -> Crossing:
 
 
 def _bracketed_root(fun, a: float, b: float) -> float | None:
-    """Brent root of ``fun`` in [a, b], or None when the exact values do not change sign.
-
-    The grid values come from a blocked solve; at a sign change that is only
-    rounding noise (|fun| near 1e-16 at both ends) the pointwise values agree in
-    sign, and there is no crossing.
-    """
+    """Brent root of ``fun`` in [a, b], or None when the exact values do not change sign."""
     fa, fb = fun(a), fun(b)
     if fa == 0.0:
         return float(a)
@@ -259,10 +266,40 @@ def _bracketed_root(fun, a: float, b: float) -> float | None:
     return float(scipy.optimize.brentq(fun, a, b, **_BRENT))
 
 
-def _refined_roots(fun, grid: np.ndarray, values: np.ndarray, candidates: np.ndarray):
-    """Brent-refined roots of ``fun`` (``values`` = fun on ``grid``).
+def _newton_root(fun, slope_fun, a: float, b: float, fa: float, fb: float) -> float | None:
+    """Root of ``fun`` in the bracket [a, b] (``fa``, ``fb`` its values, opposite signs).
 
-    Each grid interval where ``values`` changes sign gives one root. A
+    Newton steps on the exact values with the slope from ``slope_fun`` (returns
+    ``(value, slope)``), kept inside the shrinking bracket (bisection when a step
+    leaves it), from the secant point of the bracket. Converged when a step is
+    below 1e-13 relative (quadratic convergence: the error is far below it). Falls
+    back to Brent's method on exact end values after :data:`_NEWTON_MAX` steps;
+    None when those do not change sign (a grid sign change of rounding size).
+    """
+    x = a - fa * (b - a) / (fb - fa)
+    for _ in range(_NEWTON_MAX):
+        f, df = slope_fun(x)
+        if f == 0.0:
+            return float(x)
+        if (f > 0) == (fa > 0):
+            a, fa = x, f
+        else:
+            b, fb = x, f
+        step = f / df if df != 0 and math.isfinite(df) else math.inf
+        if abs(step) <= _NEWTON_RTOL * abs(x):
+            return float(x - step)
+        x = x - step if a < x - step < b else 0.5 * (a + b)
+    return _bracketed_root(fun, a, b)
+
+
+def _refined_roots(fun, slope_fun, grid: np.ndarray, values: np.ndarray,
+                   candidates: np.ndarray):
+    """Refined roots of ``fun`` (``values`` = fun on ``grid`` from the unrefined scan).
+
+    Each grid interval where ``values`` changes sign and one end is a
+    ``candidates`` point gives one root, refined by
+    :func:`_newton_root` on the exact response; a sign change with an end value
+    below 1e-8 (rounding size for the scan) is first confirmed by exact end values. A
     ``candidates`` grid point where ``|values|`` has a local minimum below
     :data:`_TANGENCY_BAND` without a sign change is checked for a pair of
     roots between its neighbours (a near-tangency narrower than the grid step):
@@ -270,8 +307,18 @@ def _refined_roots(fun, grid: np.ndarray, values: np.ndarray, candidates: np.nda
     """
     positive = values > 0
     flips = positive[:-1] != positive[1:]
-    roots = [r for i in np.flatnonzero(flips)
-             if (r := _bracketed_root(fun, grid[i], grid[i + 1])) is not None]
+    roots = []
+    for i in np.flatnonzero(flips & (candidates[:-1] | candidates[1:])):
+        a, b, fa, fb = grid[i], grid[i + 1], values[i], values[i + 1]
+        if min(abs(fa), abs(fb)) < _SCAN_NOISE:
+            fa, fb = fun(a), fun(b)
+            if fa * fb > 0:
+                continue
+            if fa == 0.0:
+                roots.append(float(a))
+                continue
+        if (r := _newton_root(fun, slope_fun, a, b, fa, fb)) is not None:
+            roots.append(r)
     mag = np.abs(values)
     dip = np.zeros(grid.size, dtype=bool)
     dip[1:-1] = ((mag[1:-1] <= mag[:-2]) & (mag[1:-1] <= mag[2:]) & ~flips[:-1] & ~flips[1:]
@@ -288,25 +335,44 @@ def _refined_roots(fun, grid: np.ndarray, values: np.ndarray, candidates: np.nda
 
 
 def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Crossing]:
+    """Gain and phase crossings refined on the exact response; phase crossings with
+    ``|L|`` below :data:`MAGNITUDE_FLOOR` are dropped as numerically meaningless."""
     mag = np.abs(Lw)
-    out = [_crossing("gain", w, resp.at(w)) for w in
-           _refined_roots(lambda w: math.log(abs(resp.at(w))), grid, np.log(mag),
-                          np.ones(grid.size, dtype=bool))]
+
+    def log_mag(w):
+        return math.log(abs(resp.at(w)))
+
+    def log_mag_slope(w):
+        value, slope = resp.with_slope(w)
+        return math.log(abs(value)), (slope / value).real
+
+    gains = _refined_roots(log_mag, log_mag_slope, grid, np.log(mag),
+                           np.ones(grid.size, dtype=bool))
+    out = [_crossing("gain", w, resp.at(w)) for w in gains]
 
     def sin_phase(w):
         value = resp.at(w)
         return value.imag / abs(value) if value != 0 else 0.0
 
+    def sin_phase_slope(w):
+        value, slope = resp.with_slope(w)
+        if value == 0:
+            return 0.0, 0.0
+        return value.imag / abs(value), value.real / abs(value) * (slope / value).imag
+
     with np.errstate(invalid="ignore", divide="ignore"):
         sines = np.where(mag > 0, Lw.imag / np.where(mag > 0, mag, 1.0), 0.0)
-    for w in _refined_roots(sin_phase, grid, sines, Lw.real < 0):
+    meaningful = mag >= MAGNITUDE_FLOOR
+    for w in _refined_roots(sin_phase, sin_phase_slope, grid, sines,
+                            (Lw.real < 0) & meaningful):
         value = resp.at(w)
-        if value.real < 0 and abs(value.imag) <= 1e-6 * abs(value):  # not a jω pole or 0°
+        if (value.real < 0 and abs(value.imag) <= 1e-6 * abs(value)  # not a jω pole or 0°
+                and abs(value) >= MAGNITUDE_FLOOR):
             out.append(_crossing("phase", w, value))
     # The Nyquist curve also meets the real axis at ω = 0 (no pole there) and ω = ∞.
     if not resp.pole_at_origin and resp.at(0.0).real < 0:
         out.append(_crossing("phase", 0.0, resp.at(0.0).real))
-    if resp.feedthrough < 0:
+    if resp.feedthrough < 0 and abs(resp.feedthrough) >= MAGNITUDE_FLOOR:
         out.append(_crossing("phase", math.inf, resp.feedthrough))
     return sorted(out, key=lambda c: (c.freq_rad_s, c.kind))
 
@@ -364,7 +430,7 @@ def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
     else:
         grid = np.unique(np.asarray(omega, dtype=float))
         grid = grid[grid > 0]
-    Lw = resp(grid)
+    Lw = resp.scan(grid)
     shift = (skew - 1) / 2
     disk_peak = _peak(resp, lambda v: np.abs(1 / (1 + v) + shift), grid, Lw)
     disk = DiskMargin.from_alpha(1 / disk_peak.value if stable else 0.0, skew,

@@ -25,12 +25,16 @@ Propagation (``method``):
   matrix-vector product per step after the input terms of all steps are
   formed by one matrix product. Always applicable (defective ``A``, e.g. rigid
   modes).
-* ``"auto"`` (default): modal when ``cond(V) <= MODAL_COND_LIMIT``; else, when
-  ``A`` is defective only at the origin (free modes of a free-floating vehicle,
-  integrated-gyro offsets), "split": a real Schur form ordered with those
-  eigenvalues first and a Sylvester solve block-diagonalise ``A`` into a small
-  free block, stepped sequentially, and a diagonalisable rest, propagated
-  modally; otherwise sequential.
+* ``"auto"`` (default): modal when ``cond(V) <= MODAL_COND_LIMIT`` *and* the
+  modal path's error bound (:func:`modal_error_bound`) is at most
+  :data:`MODAL_ERROR_LIMIT` of the output peak; else, when ``A`` is defective
+  only at the origin (free modes of a free-floating vehicle, integrated-gyro
+  offsets), "split": a real Schur form ordered with those eigenvalues first and
+  a Sylvester solve block-diagonalise ``A`` into a small free block, stepped
+  sequentially, and a diagonalisable rest, propagated modally (under the same
+  bound); otherwise sequential. The condition number alone does not decide: a
+  near-defective pair (``k/(s^2 + 2s + k)``, ``k = 1 + 5e-12``, has
+  ``cond(V) ~ 5e5``) errs by ``eps·cond(V)^2``, 1e-5 relative, which the bound sees.
 
 Time grids need not be uniform: steps are grouped by size (equal to within the
 rounding of the time stamps), with one exponential per distinct size. A
@@ -61,6 +65,9 @@ except ImportError:  # pragma: no cover
 
 #: Largest eigenvector condition number for which ``method="auto"`` propagates modally.
 MODAL_COND_LIMIT = 1e6
+#: Largest modal error bound, relative to the output peak, for which ``method="auto"`` keeps
+#: the modal path (else it falls back to the exact sequential or split propagation).
+MODAL_ERROR_LIMIT = 1e-10
 #: Runs of equal steps shorter than this are stepped elementwise instead of by lfilter.
 _SHORT_RUN = 32
 _METHODS = ("auto", "modal", "sequential")
@@ -71,7 +78,9 @@ class TimeResponse:
     """Sampled response: ``t`` (N,) s; ``y`` (N, p); ``x`` (N, n) or None; ``u`` (N, m).
 
     The ``*_names`` label the columns of ``y``, ``u`` and ``x``; ``method``
-    records the propagation used ("modal" or "sequential"). Arrays compare by
+    records the propagation used ("modal", "split" or "sequential");
+    ``error_bound`` is the modal path's bound on ``max|Δy|`` (output units,
+    :func:`modal_error_bound`; NaN for the sequential path). Arrays compare by
     identity (``eq=False``).
     """
 
@@ -83,6 +92,7 @@ class TimeResponse:
     input_names: tuple[str, ...]
     state_names: tuple[str, ...]
     method: str
+    error_bound: float = float("nan")
 
     def to_dataframe(self):
         """Outputs, inputs and (when kept) states as columns, indexed by ``t_s``."""
@@ -186,6 +196,38 @@ def _modal_basis(A: np.ndarray) -> _ModalBasis:
                        weight=np.where(lam[keep].imag > 0, 2.0, 1.0), cond=cond)
 
 
+def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np.ndarray,
+                      span: float, n_steps: int) -> float:
+    """First-order estimate of ``max_t |Δy(t)|`` (output units) of the modal path.
+
+    ``zmax`` is the largest modulus each kept modal coordinate reached over the
+    run (``span`` seconds, ``n_steps`` steps). Eigenvalue λ_i (right vector
+    v_i, left row w_i) contributes at most ``o_i = |C v_i| zmax_i`` to the
+    outputs. The eigensolver (LAPACK ``geev``, which balances ``A`` by a
+    diagonal similarity ``D``) moves λ_i by at most LAPACK's own bound
+    ``δ_i = eps ||D^-1 A D||_1 κ_i`` with ``κ_i = |D^-1 v_i| |w_i D|`` (LAPACK
+    Users' Guide §4.8, ``EERRBD = EPSMCH*ABNRM/RCONDE``); the coordinate's
+    sensitivity to λ_i is at most its memory ``τ_i = min(span, 1/|Re λ_i|)``
+    times its size, so that error is ``o_i δ_i τ_i``. Rounding of the
+    transforms, the cancellation between the terms and the ``n_steps``
+    recurrences add ``(n + n_steps) eps Σ o_i``. For a near-defective pair both
+    ``κ_i`` and the coordinates are ``~1/|λ_1 - λ_2|``, so the estimate grows
+    as ``cond(V)^2``, which ``cond(V)`` alone misses.
+    """
+    eps = np.finfo(float).eps
+    if not np.isfinite(basis.cond):
+        return np.inf
+    Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    kappa = (np.linalg.norm(basis.v / scale[:, None], axis=0)
+             * np.linalg.norm(basis.w * scale[None, :], axis=1))
+    out = np.linalg.norm(C @ basis.v, axis=0) * basis.weight * zmax
+    sigma = basis.lam.real
+    memory = np.where(sigma < 0, np.minimum(span, 1 / np.abs(np.where(sigma < 0, sigma, 1.0))),
+                      span)
+    delta = eps * np.linalg.norm(Ab, 1) * kappa
+    return float(np.sum(out * (delta * memory + (A.shape[0] + n_steps) * eps)))
+
+
 def _runs(labels: np.ndarray) -> list[tuple[int, int, int]]:
     """Maximal runs ``(first, end, label)`` of equal consecutive ``labels``."""
     if labels.size == 0:
@@ -213,7 +255,8 @@ def _free_response(observe: np.ndarray, lam_h: np.ndarray, z: np.ndarray,
 
 def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretisation],
                      u: np.ndarray, x0: np.ndarray, observe: np.ndarray) -> np.ndarray:
-    """``Re(observe @ z[k])`` (N, r) for the modal coordinates ``z`` of the exact FOH recursion.
+    """``Re(observe @ z[k])`` (N, r) for the modal coordinates ``z`` of the exact FOH recursion,
+    and the largest ``|z|`` each coordinate reached.
 
     Stretches with zero input are free responses ``z[s+j] = exp(lam h j) z[s]``
     (:func:`_free_response`); on the others the input terms come from one
@@ -225,6 +268,7 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretis
     forced = np.any(pairs != 0, axis=1)
     out = np.empty((u.shape[0], observe.shape[0]))
     z = basis.w @ x0
+    zmax = np.abs(z)
     out[0] = (observe @ z).real
     for start, end, label in _runs(2 * steps.group + forced):
         grp, is_forced = divmod(label, 2)
@@ -232,6 +276,7 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretis
         if not is_forced:
             out[start + 1:end + 1] = _free_response(observe, lam_h, z, end - start)
             z = z * np.exp(lam_h * (end - start))
+            zmax = np.maximum(zmax, np.abs(z))  # |z| is monotone along a free stretch
             continue
         g = _complex_times_real(gams[grp], pairs[start:end])
         mu = np.exp(lam_h)
@@ -244,15 +289,16 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretis
             for i, mu_i in enumerate(mu):
                 zr[i] = scipy.signal.lfilter([1.0], [1.0, -mu_i], g[i], zi=[mu_i * z[i]])[0]
         out[start + 1:end + 1] = (observe @ zr).real.T
+        zmax = np.maximum(zmax, np.max(np.abs(zr), axis=1))
         z = zr[:, -1]
-    return out
+    return out, zmax
 
 
 def _modal_outputs(basis: _ModalBasis, steps: _Steps, discs, u, x0, C, return_states: bool):
-    """Outputs (and states on request) by modal propagation."""
+    """Outputs, states (on request, else None) and the largest ``|z|`` per modal coordinate."""
     observe = C @ basis.v if not return_states else np.vstack([C @ basis.v, basis.v])
-    out = _propagate_modal(basis, steps, discs, u, x0, observe * basis.weight)
-    return out[:, :C.shape[0]], (out[:, C.shape[0]:] if return_states else None)
+    out, zmax = _propagate_modal(basis, steps, discs, u, x0, observe * basis.weight)
+    return out[:, :C.shape[0]], (out[:, C.shape[0]:] if return_states else None), zmax
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,7 +318,8 @@ class _FreeSplit:
     basis: _ModalBasis
     w0: np.ndarray
 
-    def simulate(self, steps: _Steps, u: np.ndarray, return_states: bool):
+    def simulate(self, steps: _Steps, u: np.ndarray, return_states: bool, span: float):
+        """Outputs, states (or None) and the rest block's :func:`modal_error_bound`."""
         nf = self.nf
         f_discs = [foh_discretise(self.F, h) for h in steps.h]
         wf = _propagate_sequential(steps, f_discs, u, self.w0[:nf])
@@ -280,11 +327,13 @@ class _FreeSplit:
         Cf, Cr = self.F[2], self.R[2]
         if return_states:
             Cr = np.vstack([Cr, self.T[:, nf:]])
-        yr, _ = _modal_outputs(self.basis, steps, r_discs, u, self.w0[nf:], Cr, False)
+        yr, _, zmax = _modal_outputs(self.basis, steps, r_discs, u, self.w0[nf:], Cr, False)
         p = self.F[2].shape[0]
         y = wf @ Cf.T + yr[:, :p]
         x = (wf @ self.T[:, :nf].T + yr[:, p:]) if return_states else None
-        return y, x
+        bound = modal_error_bound(self.basis, self.R[0], self.R[2], zmax, span,
+                                  steps.group.size)
+        return y, x, bound
 
 
 def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray):
@@ -401,27 +450,41 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
         raise ValueError(f"x0 must have {n} entries, got {x0.size}")
 
     steps = _group_steps(t)
+    span = float(t[-1] - t[0])
     basis = _modal_basis(A) if method != "sequential" and n > 0 else None
     modal = basis is not None and basis.cond <= MODAL_COND_LIMIT
     if method == "modal" and not modal:
         cond = basis.cond if basis is not None else float("nan")
         raise ValueError(f"eigenvector condition number {cond:.3g} exceeds {MODAL_COND_LIMIT:.0e}; "
                          "use method='sequential'")
-    split = None if modal or method != "auto" or n == 0 else _split_free(A, B, C, x0)
-    if split is not None:
-        y, x = split.simulate(steps, u, return_states)
-    else:
+
+    def acceptable(y, bound):
+        peak = float(np.max(np.abs(y + u @ D.T), initial=0.0))
+        return method != "auto" or bound <= MODAL_ERROR_LIMIT * peak
+
+    y, x, label, bound = None, None, "sequential", float("nan")
+    if modal:
         discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
-        if modal:
-            y, x = _modal_outputs(basis, steps, discs, u, x0, C, return_states)
-        else:
-            x = _propagate_sequential(steps, discs, u, x0)
-            y = x @ C.T
-            x = x if return_states else None
+        y, x, zmax = _modal_outputs(basis, steps, discs, u, x0, C, return_states)
+        bound = modal_error_bound(basis, A, C, zmax, span, t.size - 1)
+        label = "modal"
+        if not acceptable(y, bound):
+            y = None
+    split = None if y is not None or method != "auto" or n == 0 else _split_free(A, B, C, x0)
+    if split is not None:
+        y, x, bound = split.simulate(steps, u, return_states, span)
+        label = "split"
+        if not acceptable(y, bound):
+            y = None
+    if y is None:
+        discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
+        x = _propagate_sequential(steps, discs, u, x0)
+        y = x @ C.T
+        x = x if return_states else None
+        label, bound = "sequential", float("nan")
     inputs, outputs, states = _labels(sys, n, m, C.shape[0])
-    label = "modal" if modal else "split" if split is not None else "sequential"
     return TimeResponse(t=t, y=y + u @ D.T, x=x, u=u, output_names=outputs, input_names=inputs,
-                        state_names=states, method=label)
+                        state_names=states, method=label, error_bound=bound)
 
 
 def _input_indices(sys, inputs: Sequence[int | str], m: int) -> list[int]:

@@ -1,0 +1,91 @@
+"""Exact frequency responses against an LU solve of (jωI - A) x = B near every mode.
+
+Models: the 60- and 200-state benchmark flexible loops (29 and 99 modes, zeta
+= 0.005, PD + roll-off) in their modal coordinates, where an LU solve is
+componentwise accurate (in a dense random basis an LU solve itself is only
+normwise accurate, about 1e-9 relative near the slow modes, and is no
+reference). The reference is ``numpy.linalg.solve`` (LU with partial pivoting) of
+the original system at each mode's damped frequency, at its half-power points
+and just beside it. The margins are compared with crossings refined by Brent's
+method on that LU response.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.optimize
+
+from design.controllers import pd_rolloff_controller
+from design.freqresp import SisoResponse
+from design.margins import MAGNITUDE_FLOOR, loop_margins
+from plants.modal import benchmark_plant
+
+
+def loop_matrices(n_modes: int):
+    L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
+    return tuple(np.asarray(m, dtype=float) for m in (L.A, L.B, L.C, L.D))
+
+
+def lu_response(mats, w: float) -> complex:
+    A, B, C, D = mats
+    x = np.linalg.solve(1j * w * np.eye(A.shape[0]) - A, B)
+    return complex((C @ x + D)[0, 0])
+
+
+def mode_frequencies(A) -> np.ndarray:
+    lam = np.linalg.eigvals(A)
+    lam = lam[(lam.imag > 0) & (-lam.real < 0.3 * np.abs(lam))]
+    width = np.abs(lam.real)
+    return np.concatenate([lam.imag, lam.imag - width, lam.imag + width, lam.imag * (1 + 1e-7)])
+
+
+def test_response_matches_lu_near_every_mode_of_a_200_state_model():
+    mats = loop_matrices(99)
+    assert mats[0].shape == (202, 202)
+    w = mode_frequencies(mats[0])
+    assert w.size >= 4 * 99
+    ref = np.array([lu_response(mats, x) for x in w])
+    resp = SisoResponse(mats)
+    grid = resp(w)
+    assert np.max(np.abs(grid - ref) / np.abs(ref)) <= 1e-12
+    sample = w[::7]
+    pointwise = np.array([resp.at(x) for x in sample])
+    assert np.max(np.abs(pointwise - ref[::7]) / np.abs(ref[::7])) <= 1e-12
+
+
+def test_slope_matches_a_central_difference_of_the_lu_response():
+    mats = loop_matrices(29)
+    resp = SisoResponse(mats)
+    for w in (0.7, 3.1, 40.0, 400.0):
+        value, slope = resp.with_slope(w)
+        h = 1e-6 * w
+        diff = (lu_response(mats, w + h) - lu_response(mats, w - h)) / (2 * h)
+        assert abs(value - lu_response(mats, w)) <= 1e-12 * abs(value)
+        assert abs(slope - diff) <= 1e-6 * abs(diff)
+
+
+def lu_margins(mats, m):
+    """GM and PM re-refined around the reported crossings on the LU response (Brent)."""
+    def bracket(w):
+        return w * (1 - 1e-6), w * (1 + 1e-6)
+
+    pc = min((c for c in m.phase_crossings if c.gain_margin > 1), key=lambda c: c.gain_margin)
+    w_pc = scipy.optimize.brentq(lambda w: lu_response(mats, w).imag, *bracket(pc.freq_rad_s),
+                                 xtol=1e-300, rtol=1e-15)
+    gc = min(m.gain_crossings, key=lambda c: abs(c.phase_margin_deg))
+    w_gc = scipy.optimize.brentq(lambda w: abs(lu_response(mats, w)) - 1, *bracket(gc.freq_rad_s),
+                                 xtol=1e-300, rtol=1e-15)
+    return 1 / abs(lu_response(mats, w_pc)), 180 + math.degrees(np.angle(lu_response(mats, w_gc)))
+
+
+@pytest.mark.parametrize("n_modes", [29, 99])
+def test_margins_within_1e_10_of_the_lu_reference(n_modes):
+    mats = loop_matrices(n_modes)
+    m = loop_margins(mats)
+    gm, pm = lu_margins(mats, m)
+    assert m.gain_margin == pytest.approx(gm, rel=1e-10)
+    assert m.phase_margin_deg == pytest.approx(pm, rel=1e-10)
+    for c in m.phase_crossings:
+        assert c.magnitude >= MAGNITUDE_FLOOR
+        assert abs(lu_response(mats, c.freq_rad_s).imag) <= 1e-9 * c.magnitude
