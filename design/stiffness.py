@@ -11,8 +11,10 @@ The interface frequency is proportional to ``sqrt(p)``; the caller converts
 find the *neutral-stability stiffness*, the smallest ``p`` above which the
 loop stays stable over the whole range examined:
 
-* :func:`neutral_stiffness`: every imaginary-axis crossing of the closed-loop
-  eigenvalues (:func:`design.locus.imaginary_axis_crossings`, Brent-refined);
+* :func:`neutral_stiffness`: the imaginary-axis crossings of the closed-loop
+  eigenvalues, bracketed on a batched grid of the deflated family and solved
+  directly by Newton on the critical eigenvalue (its exact slope from the
+  left and right eigenvectors);
 * :func:`sweep_and_bisect`: the robust baseline, a monotone-threshold search on
   any scalar metric (spectral abscissa, peak pointing error, ...) that also
   yields the trade table;
@@ -45,13 +47,18 @@ from plants.two_inertia import TERM, two_inertia_model
 
 from .certificates import balancing_scale, flexible_schur
 from .gains import PIDGains
-from .locus import AxisCrossing, imaginary_axis_crossings
+from .locus import AxisCrossing, _sign_changes
 from .loops import LoopChannel, PointingLoop, closed_loop_matrices
-from .lti import spectral_abscissa
+from .lti import flexible_eigenvalues, spectral_abscissa
 from .routh import routh_array
 
 #: Relative residual above which a subspace is not treated as invariant.
 _INVARIANCE_RTOL = 1e-8
+#: Newton solve of an imaginary-axis crossing: relative step at convergence, step budget.
+_NEWTON_RTOL = 1e-13
+_NEWTON_MAX = 30
+#: Grid points per batched eigenvalue call when walking down from the top of the range.
+_DESCENT_BATCH = 6
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,17 +146,6 @@ def family_from_model(model, term: str, matrix_of: Callable[[object], np.ndarray
     return family
 
 
-class _Counted:
-    """A function wrapper that counts its calls."""
-
-    def __init__(self, fun):
-        self.fun, self.calls = fun, 0
-
-    def __call__(self, x):
-        self.calls += 1
-        return self.fun(x)
-
-
 @dataclass(frozen=True)
 class NeutralStiffness:
     """Neutral-stability stiffness factor from the imaginary-axis crossings.
@@ -157,17 +153,24 @@ class NeutralStiffness:
     ``factor`` is the smallest p in ``[p_lo, p_hi]`` above which the loop is
     stable (``p_lo`` when it is stable over the whole range, inf when unstable
     at ``p_hi``); ``crossing_hz`` the frequency of the eigenvalue crossing there
-    (Hz); ``unstable`` the parameter intervals with an unstable loop;
-    ``evaluations`` the eigenvalue problems solved; ``seconds`` wall time.
+    (Hz); ``crossings`` the crossings found and ``unstable`` the parameter
+    intervals with an unstable loop (every crossing of the range when
+    ``complete``, else only the topmost one and no intervals); ``evaluations``
+    the eigenvalue problems solved; ``seconds`` wall time.
     """
 
     factor: float
-    crossing_hz: float
     crossings: tuple[AxisCrossing, ...]
     unstable: tuple[tuple[float, float], ...]
     p_range: tuple[float, float]
     evaluations: int
     seconds: float
+    complete: bool = True
+
+    @property
+    def crossing_hz(self) -> float:
+        top = [c for c in self.crossings if c.parameter == self.factor]
+        return top[0].freq_hz if top else math.nan
 
     @property
     def required(self) -> bool:
@@ -180,33 +183,132 @@ class NeutralStiffness:
                 "evaluations": self.evaluations, "seconds": self.seconds}
 
 
+class _Abscissa:
+    """Flexible eigenvalues, spectral abscissa and its slope of a stiffness family, counted.
+
+    A :class:`StiffnessFamily` is deflated once (rigid eigenvalues removed,
+    :meth:`StiffnessFamily.deflated`) and its grid matrices are stacked into
+    one batched ``numpy.linalg.eigvals`` call; a :class:`CallableFamily` is
+    evaluated matrix by matrix with its rigid eigenvalues discounted.
+    """
+
+    def __init__(self, family, decay: float):
+        if isinstance(family, StiffnessFamily):
+            family = family.deflated()
+            family = family.shifted(decay) if decay else family
+        elif decay:
+            raise ValueError("decay needs a StiffnessFamily (it is deflated and shifted)")
+        self.family, self.calls = family, 0
+
+    def eigs(self, ps: np.ndarray) -> list[np.ndarray]:
+        """Flexible eigenvalues (1/s) at each stiffness factor of ``ps``."""
+        self.calls += len(ps)
+        fam = self.family
+        if isinstance(fam, StiffnessFamily):
+            stack = (fam.A0[None] + np.asarray(ps)[:, None, None] * fam.A1[None]
+                     + np.sqrt(ps)[:, None, None] * fam.A_half[None])
+            return list(np.linalg.eigvals(stack))
+        return [flexible_eigenvalues(np.linalg.eigvals(m), fam.n_rigid, m)
+                for m in map(fam.matrix, ps)]
+
+    def derivative(self, p: float) -> np.ndarray:
+        """``dA/dp`` at ``p`` (exact for a StiffnessFamily, central difference otherwise)."""
+        fam = self.family
+        if isinstance(fam, StiffnessFamily):
+            return fam.A1 + fam.A_half / (2 * math.sqrt(p))
+        h = 1e-6 * p
+        return (fam.matrix(p + h) - fam.matrix(p - h)) / (2 * h)
+
+    def critical(self, p: float) -> tuple[complex, complex]:
+        """Rightmost flexible eigenvalue at ``p`` and its slope dλ/dp (first-order
+        perturbation with the left and right eigenvectors from inverse iteration)."""
+        (lam,) = self.eigs(np.array([p]))
+        crit = lam[np.argmax(lam.real)]
+        M = self.family.matrix(p)
+        n = M.shape[0]
+        lu = scipy.linalg.lu_factor(M - crit * (1 + 4 * np.finfo(float).eps) * np.eye(n),
+                                    check_finite=False)
+        ones = np.ones(n, dtype=complex)
+        right = scipy.linalg.lu_solve(lu, ones, check_finite=False)
+        left = scipy.linalg.lu_solve(lu, ones, trans=1, check_finite=False)
+        slope = (left @ self.derivative(p) @ right) / (left @ right)
+        return complex(crit), complex(slope)
+
+
+def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> AxisCrossing:
+    """The crossing in the bracket [a, b] of the spectral abscissa (``fa``, ``fb``: its values).
+
+    Newton on the real part of the rightmost eigenvalue, ``Re λ(p) = 0``, i.e.
+    on the factor of ``det(jωI - A(p))`` that vanishes there, with the exact
+    eigenvalue slope, kept inside the shrinking bracket (bisection in log p
+    when a step leaves it) and stopped at a step below 1e-13 relative.
+    """
+    p = a - fa * (b - a) / (fb - fa)
+    crit = 0j
+    for _ in range(_NEWTON_MAX):
+        crit, slope = ev.critical(p)
+        f, df = crit.real, slope.real
+        if (f >= 0) == (fa >= 0):
+            a, fa = p, f
+        else:
+            b, fb = p, f
+        step = f / df if df != 0 else math.inf
+        if abs(step) <= _NEWTON_RTOL * p:
+            p -= step
+            break
+        p = p - step if a < p - step < b else math.sqrt(a * b) if a > 0 else 0.5 * (a + b)
+    return AxisCrossing(float(p), abs(crit.imag), "stabilising" if fa >= 0 else "destabilising")
+
+
 def neutral_stiffness(family: StiffnessFamily | CallableFamily, p_lo: float, p_hi: float, *,
-                      n_grid: int = 60, decay: float = 0.0) -> NeutralStiffness:
+                      n_grid: int = 60, decay: float = 0.0,
+                      complete: bool = True) -> NeutralStiffness:
     """Neutral-stability (or decay-rate ``decay``, 1/s) stiffness factor in ``[p_lo, p_hi]``.
 
-    ``decay`` needs a :class:`StiffnessFamily` (it is deflated and shifted).
+    The spectral abscissa is sampled on ``n_grid`` geometric points (batched
+    eigenvalue problems of the deflated family) and every sign change is
+    solved directly by :func:`_axis_crossing` (Newton on the critical
+    eigenvalue, to 1e-13 relative). With ``complete=False`` the grid is walked
+    down from ``p_hi`` in batches and the walk stops at the first unstable
+    point: only the topmost crossing, which decides ``factor``, is solved.
+    Islands of instability narrower than one grid step can be missed either
+    way. ``decay`` needs a :class:`StiffnessFamily` (it is deflated and shifted).
     """
     start = time.perf_counter()
-    fam = family.deflated().shifted(decay) if decay else family
-    counted = _Counted(fam.matrix)
-    crossings = tuple(imaginary_axis_crossings(counted, p_lo, p_hi, n_rigid=fam.n_rigid,
-                                               n_grid=n_grid))
-    stable_lo = spectral_abscissa(counted(p_lo), fam.n_rigid) < 0
-    stable_hi = spectral_abscissa(counted(p_hi), fam.n_rigid) < 0
-    edges = [p_lo] + [c.parameter for c in crossings] + [p_hi]
-    unstable, stable = [], stable_lo
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        if not stable:
-            unstable.append((a, b))
-        stable = not stable
-    if not stable_hi:
-        factor, freq = math.inf, math.nan
-    elif crossings:
-        factor, freq = crossings[-1].parameter, crossings[-1].freq_hz
+    ev = _Abscissa(family, decay)
+    grid = np.geomspace(p_lo, p_hi, n_grid)
+    values = np.full(n_grid, np.nan)
+    sizes = np.full(n_grid, np.nan)
+    batch = n_grid if complete else _DESCENT_BATCH
+    hi = n_grid
+    while hi > 0:
+        lo = max(0, hi - batch)
+        for i, lam in zip(range(lo, hi), ev.eigs(grid[lo:hi]), strict=True):
+            values[i] = lam.real.max(initial=-np.inf)
+            sizes[i] = np.abs(lam).max(initial=0.0)
+        if values[-1] >= 0 or (not complete and np.any(values[lo:hi] >= 0)):
+            break
+        hi = lo
+    first = int(np.flatnonzero(~np.isnan(values))[0])
+    flips = first + np.flatnonzero(_sign_changes(values[first:], sizes[first:]))
+    if not complete:
+        flips = flips[-1:]
+    crossings = tuple(_axis_crossing(ev, grid[i], grid[i + 1], values[i], values[i + 1])
+                      for i in flips)
+    if values[-1] >= 0:
+        factor = math.inf
     else:
-        factor, freq = p_lo, math.nan
-    return NeutralStiffness(factor, freq, crossings, tuple(unstable), (p_lo, p_hi),
-                            counted.calls, time.perf_counter() - start)
+        factor = crossings[-1].parameter if crossings else p_lo
+    unstable = []
+    if complete:
+        edges = [p_lo] + [c.parameter for c in crossings] + [p_hi]
+        stable = values[0] < 0
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            if not stable:
+                unstable.append((a, b))
+            stable = not stable
+    return NeutralStiffness(factor, crossings, tuple(unstable), (p_lo, p_hi), ev.calls,
+                            time.perf_counter() - start, complete)
 
 
 @dataclass(frozen=True)

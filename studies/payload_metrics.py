@@ -127,7 +127,7 @@ def _neutral_hz(model: SecondOrderModel, loop: PointingLoop, n_free: int, f_hz: 
     family = family_from_model(model, term,
                                lambda m: closed_loop_matrices(m.to_statespace(), loop)[0], n_free)
     lo, hi = ((f / f_hz) ** 2 for f in search_hz)
-    neutral = neutral_stiffness(family, lo, hi, n_grid=NEUTRAL_GRID)
+    neutral = neutral_stiffness(family, lo, hi, n_grid=NEUTRAL_GRID, complete=False)
     if math.isinf(neutral.factor):
         return math.inf
     return f_hz * math.sqrt(neutral.factor) if neutral.required else math.nan
