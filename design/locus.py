@@ -2,7 +2,10 @@
 
 * :func:`root_locus` traces the closed-loop poles of ``k·L`` under negative
   feedback, the eigenvalues of ``A - k B (I + k D)^-1 C``, with adaptive gain
-  steps and Hungarian branch matching between consecutive gains.
+  steps and Hungarian branch matching between consecutive gains. The family
+  is rank one in the gain, so it is reduced to Hessenberg form once
+  (:class:`design.hessenberg.RankOneFamily`) and each gain costs one
+  Hessenberg QR.
 * :func:`parameter_locus` does the same for any ``A(p)`` (a callable or an
   affine pair ``(A0, A1)`` meaning ``A0 + p A1``), e.g. poles against an
   interface stiffness.
@@ -25,7 +28,8 @@ import numpy as np
 import scipy.optimize
 
 from design.freqresp import siso_abcd
-from design.lti import flexible_eigenvalues, spectral_abscissa
+from design.hessenberg import RankOneFamily
+from design.lti import flexible_eigenvalues, rigid_tolerance, spectral_abscissa
 
 _TINY = np.finfo(float).tiny
 
@@ -126,9 +130,12 @@ class ParameterLocus:
     n_rigid: int
     resolved: bool
     matrix_at: Callable[[float], np.ndarray] = field(repr=False)
+    eigs_at: Callable[[float], np.ndarray] | None = field(default=None, repr=False)
     parameter_name: ClassVar[str] = "parameter"
 
     def _eigs(self, p: float) -> np.ndarray:
+        if self.eigs_at is not None:
+            return self.eigs_at(p)
         return _flexible_eigs(self.matrix_at(p), self.n_rigid)
 
     def at(self, p: float) -> np.ndarray:
@@ -183,19 +190,14 @@ def _midpoint(a: float, b: float) -> float:
     return math.sqrt(a * b) if a > 0 and b > 0 else 0.5 * (a + b)
 
 
-def _trace(matrix_at, params, n_rigid: int, max_step_deg: float | None, max_points: int):
-    """Eigenvalues over ``params``, bisecting intervals where a branch moves too far.
+def _trace(eigs, params, max_step_deg: float | None, max_points: int):
+    """Eigenvalues ``eigs(p)`` over ``params``, bisecting intervals where a branch moves too far.
 
     Returns (parameters, branch-ordered poles, resolved).
     """
-    if n_rigid < 0:
-        raise ValueError(f"n_rigid must be >= 0, got {n_rigid}")
     params = np.unique(np.asarray(params, dtype=float))
     if params.size < 2:
         raise ValueError("a locus needs at least two distinct parameter values")
-
-    def eigs(p):
-        return _flexible_eigs(matrix_at(p), n_rigid)
 
     points = [(p, eigs(p)) for p in params]
     resolved = True
@@ -230,8 +232,11 @@ def parameter_locus(A_of_p, p_values, *, n_rigid: int = 0, max_step_deg: float |
     ``A0 + p A1``. With ``max_step_deg`` set, intervals are bisected until no
     branch moves more than that angle (as seen from the origin) per step.
     """
+    if n_rigid < 0:
+        raise ValueError(f"n_rigid must be >= 0, got {n_rigid}")
     matrix_at = _matrix_function(A_of_p)
-    params, poles, resolved = _trace(matrix_at, p_values, n_rigid, max_step_deg, max_points)
+    params, poles, resolved = _trace(lambda p: _flexible_eigs(matrix_at(p), n_rigid), p_values,
+                                     max_step_deg, max_points)
     return ParameterLocus(params, poles, n_rigid, resolved, matrix_at)
 
 
@@ -253,11 +258,24 @@ def root_locus(L, gains=None, *, k_min: float | None = None, k_max: float | None
             raise ValueError("give gains, or 0 < k_min < k_max for a geometric gain range")
         gains = np.geomspace(k_min, k_max, n_initial)
 
+    if n_rigid < 0:
+        raise ValueError(f"n_rigid must be >= 0, got {n_rigid}")
+    family = RankOneFamily(A, B[:, 0], -C[0])
+    d = float(D[0, 0])
+
     def matrix_at(k):
         return closed_loop_matrix(A, B, C, D, k)
 
-    params, poles, resolved = _trace(matrix_at, gains, n_rigid, max_step_deg, max_gains)
-    return RootLocus(params, poles, n_rigid, resolved, matrix_at)
+    def eigs_at(k):
+        if 1 + k * d == 0:
+            raise ValueError(f"the feedback loop is ill-posed at gain {k:g}: I + k D is singular")
+        lam = family.eigvals(k / (1 + k * d))
+        if not n_rigid:
+            return lam
+        return flexible_eigenvalues(lam, n_rigid, tol=rigid_tolerance(matrix_at(k)))
+
+    params, poles, resolved = _trace(eigs_at, gains, max_step_deg, max_gains)
+    return RootLocus(params, poles, n_rigid, resolved, matrix_at, eigs_at)
 
 
 def imaginary_axis_crossings(A_of_p, p_lo: float, p_hi: float, *, n_rigid: int = 0,

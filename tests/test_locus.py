@@ -39,10 +39,30 @@ def matched_error(poles: np.ndarray, reference: np.ndarray) -> float:
     return float(np.max(cost[rows, cols] / np.maximum(1.0, np.abs(reference[cols]))))
 
 
+def excess_error(poles: np.ndarray, reference: np.ndarray, A: np.ndarray) -> float:
+    """Largest matched distance over its allowance ``1e-10 max(1, |λ|) + 100 eps ||A||_F / gap``.
+
+    Two backward-stable eigensolvers (the Hessenberg family and a dense
+    ``eigvals``) each move an eigenvalue by about ``eps ||A|| / gap`` where
+    ``gap`` is its distance to the nearest other eigenvalue (first-order
+    perturbation of a near-double eigenvalue, e.g. at a break-away point);
+    isolated eigenvalues must agree to 1e-10 relative.
+    """
+    cost = np.abs(poles[:, None] - reference[None, :])
+    rows, cols = scipy.optimize.linear_sum_assignment(cost)
+    dist = np.abs(reference[:, None] - reference[None, :])
+    np.fill_diagonal(dist, np.inf)
+    gap = dist.min(axis=1)[cols]
+    allowance = (1e-10 * np.maximum(1.0, np.abs(reference[cols]))
+                 + 100 * np.finfo(float).eps * np.linalg.norm(A) / gap)
+    return float(np.max(cost[rows, cols] / allowance))
+
+
 def check_against_eig(L, locus, every: int = 1):
     A, B, C = L.A, L.B, L.C
     for k, poles in zip(locus.gains[::every], locus.poles[::every], strict=True):
-        assert matched_error(poles, np.linalg.eigvals(A - k * B @ C)) < 1e-10
+        M = A - k * B @ C
+        assert excess_error(poles, np.linalg.eigvals(M), M) < 1
 
 
 def test_adaptive_locus_is_exact_and_continuous_on_60_states(loop60):

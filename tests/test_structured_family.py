@@ -1,0 +1,110 @@
+"""Structured families: the rank-one Hessenberg family and the directly solved neutral stiffness.
+
+* :class:`design.hessenberg.RankOneFamily` (one reduction, one Hessenberg QR per
+  member) against dense ``numpy.linalg.eigvals`` of ``A0 + k b c^T`` at random k,
+  on the 62- and 202-state benchmark loops and on a dense random matrix.
+* :func:`design.stiffness.neutral_stiffness` (batched grid, Newton on the
+  critical eigenvalue) against a fine bisection of the spectral abscissa of the
+  family's dense matrices: a 400-point geometric scan locates the topmost sign
+  change and plain bisection narrows it to 1e-14 relative.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.optimize
+
+from design.controllers import pd_rolloff_controller
+from design.hessenberg import RankOneFamily
+from design.lti import spectral_abscissa
+from design.stiffness import neutral_stiffness
+from plants.modal import benchmark_plant
+from studies import flex_single_axis
+
+EPS = np.finfo(float).eps
+
+
+def matched(ours: np.ndarray, ref: np.ndarray):
+    cost = np.abs(ours[:, None] - ref[None, :])
+    rows, cols = scipy.optimize.linear_sum_assignment(cost)
+    return cost[rows, cols], ref[cols]
+
+
+def benchmark_family(n_modes: int):
+    L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
+    return np.asarray(L.A), np.asarray(L.B)[:, 0], -np.asarray(L.C)[0]
+
+
+def lapack_bound(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and LAPACK's error bound ``eps ||M||_1 κ_i`` (κ_i from left/right vectors)."""
+    lam, left, right = scipy.linalg.eig(M, left=True, right=True)
+    kappa = (np.linalg.norm(left, axis=0) * np.linalg.norm(right, axis=0)
+             / np.abs(np.sum(left.conj() * right, axis=0)))
+    return lam, EPS * np.linalg.norm(M, 1) * kappa
+
+
+@pytest.mark.parametrize("n_modes", [29, 99])
+def test_rank_one_family_equals_dense_eigvals_at_random_gains(n_modes):
+    """1e-12 relative, except where the eigenvalue itself is only determined to LAPACK's
+    bound (the slow closed-loop poles: dense eigvals of M and of M^T differ by 2e-12 there)."""
+    A0, b, c = benchmark_family(n_modes)
+    family = RankOneFamily(A0, b, c)
+    rng = np.random.default_rng(n_modes)
+    for k in 10 ** rng.uniform(-0.5, 1.5, 6):
+        M = A0 + k * np.outer(b, c)
+        ref = np.linalg.eigvals(M)
+        err, lam = matched(family.eigvals(k), ref)
+        lam_b, bound = lapack_bound(M)
+        _, cols = scipy.optimize.linear_sum_assignment(np.abs(lam[:, None] - lam_b[None, :]))
+        allowed = np.maximum(1e-12 * np.maximum(1.0, np.abs(lam)), 2 * bound[cols])
+        assert np.all(err <= allowed)
+        assert np.median(err / np.maximum(1.0, np.abs(lam))) <= 1e-13
+
+
+def test_rank_one_family_on_a_dense_random_matrix():
+    rng = np.random.default_rng(5)
+    n = 40
+    A0 = rng.standard_normal((n, n))
+    b, c = rng.standard_normal(n), rng.standard_normal(n)
+    family = RankOneFamily(A0, b, c)
+    for k in rng.uniform(-3, 3, 5):
+        M = A0 + k * np.outer(b, c)
+        H = family.matrix(k)
+        assert np.allclose(np.tril(H, -2), 0.0)  # still upper Hessenberg
+        err, lam = matched(family.eigvals(k), np.linalg.eigvals(M))
+        assert np.max(err / np.maximum(1.0, np.abs(lam))) <= 1e-12
+
+
+def fine_bisection(family, p_lo: float, p_hi: float) -> float:
+    """Topmost unstable-to-stable change of the spectral abscissa, to 1e-14 relative."""
+    def abscissa(p):
+        return spectral_abscissa(family.matrix(p), family.n_rigid)
+
+    grid = np.geomspace(p_lo, p_hi, 400)
+    values = np.array([abscissa(p) for p in grid])
+    assert values[-1] < 0
+    unstable = np.flatnonzero(values >= 0)
+    if not unstable.size:
+        return p_lo
+    a, b = grid[unstable[-1]], grid[unstable[-1] + 1]
+    while b - a > 1e-14 * b:
+        mid = math.sqrt(a * b)
+        a, b = (mid, b) if abscissa(mid) >= 0 else (a, mid)
+    return b
+
+
+@pytest.mark.parametrize("body", [1, 2])
+@pytest.mark.parametrize("complete", [True, False])
+def test_direct_neutral_stiffness_equals_a_fine_bisection(body, complete):
+    config = flex_single_axis.Config()
+    p_lo = (config.f_lo_hz / config.reference_hz) ** 2
+    p_hi = (config.f_hi_hz / config.reference_hz) ** 2
+    family = flex_single_axis.make_loop(config, body).family()
+    ns = neutral_stiffness(family, p_lo, p_hi, n_grid=60, complete=complete)
+    assert ns.required
+    assert ns.factor == pytest.approx(fine_bisection(family, p_lo, p_hi), rel=1e-11)
+    assert ns.evaluations < 60 + 20
+    crit = np.linalg.eigvals(family.deflated().matrix(ns.factor))
+    crit = crit[np.argmax(crit.real)]
+    assert ns.crossing_hz == pytest.approx(abs(crit.imag) / (2 * math.pi), rel=1e-9)
