@@ -7,7 +7,8 @@ side computes the closed-loop poles at the same 1000 gains (1e-2..1e2). The
 accuracy is the largest relative pole error, after optimal matching, against
 ``numpy.linalg.eigvals(A - k B C)`` at every 50th gain; python-control finds
 polynomial roots. The per-gain cost is given in units of one ``eigvals`` of
-the 0 dB closed-loop matrix. The note also times the adaptive mode, where
+the 0 dB closed-loop matrix (target <= 1.2x; ours reduces the rank-one gain
+family to Hessenberg form once and runs one Hessenberg QR per gain). The note also times the adaptive mode, where
 ``root_locus`` chooses its own gains (2° steps, branch-safe) over the same
 range. Times: best of three.
 """
@@ -43,7 +44,8 @@ def cases() -> list[dict]:
     for n_modes in (29, 99):
         L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
         label = f"{L.nstates}-state"
-        t_eig, _ = _best_of(lambda L=L: np.linalg.eigvals(L.A - L.B @ L.C))
+        A_cl = L.A - L.B @ L.C
+        t_eig, _ = _best_of(lambda: np.linalg.eigvals(A_cl), repeats=7)
         t_ours, ours = _best_of(lambda L=L: root_locus(L, GAINS, max_step_deg=None))
         err_ours = _pole_error(L, ours.gains, ours.poles)
         try:
@@ -61,5 +63,6 @@ def cases() -> list[dict]:
             "note": f"per gain {t_ours / GAINS.size / t_eig:.2f}x one eigvals(A_cl) "
                     f"({t_eig * 1e3:.2f} ms); adaptive 1e-2..1e2: {adaptive.gains.size} gains "
                     f"in {t_adapt * 1e3:.0f} ms ({t_adapt / adaptive.gains.size / t_eig:.2f}x "
-                    f"eigvals per gain), resolved={adaptive.resolved}"})
+                    f"eigvals per gain), resolved={adaptive.resolved}",
+            "eig_ratio": t_ours / GAINS.size / t_eig, "eig_s": t_eig, "target": 1.2})
     return rows

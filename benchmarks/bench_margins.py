@@ -10,7 +10,7 @@ refined with plain ``numpy.linalg.solve(jωI - A, B)`` responses (Brent on the
 phase/gain crossing, bounded search on ``|S - 1/2|``). ``loop_margins``
 reports every crossing (the column counts them), the delay margin and Ms/Mt
 on top. Per-design cost is given in units of one ``eigvals`` of the
-closed-loop matrix. Times: best of three.
+closed-loop matrix (target <= 10x). Times: best of three (seven for the floor).
 """
 
 from __future__ import annotations
@@ -62,7 +62,8 @@ def cases() -> list[dict]:
     for n_modes in (29, 99):
         L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
         label = f"{L.nstates}-state"
-        t_eig, _ = _best_of(lambda L=L: np.linalg.eigvals(control.feedback(L, 1).A))
+        A_cl = control.feedback(L, 1).A
+        t_eig, _ = _best_of(lambda: np.linalg.eigvals(A_cl), repeats=7)
         t_ours, m = _best_of(lambda L=L: loop_margins(L))
         ref = _reference(L, m)
         ours = (f"arcsec GM/PM/DM err {_err(m.gain_margin, ref['gm'])}/"
@@ -83,7 +84,8 @@ def cases() -> list[dict]:
         rows += [
             {"benchmark": "margins", "case": f"{label} vs analytic", "arcsec_s": t_ours,
              "baseline": "stability_margins(L)", "baseline_s": t_an,
-             "accuracy": f"{ours} | {an_acc}", "note": note},
+             "accuracy": f"{ours} | {an_acc}", "note": note,
+             "eig_ratio": t_ours / t_eig, "eig_s": t_eig, "target": 10},
             {"benchmark": "margins", "case": f"{label} vs frd 2000 w", "arcsec_s": t_ours,
              "baseline": "stability_margins(frd)", "baseline_s": t_frd,
              "accuracy": f"{ours} | {frd_acc}"},

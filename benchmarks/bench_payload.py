@@ -9,7 +9,7 @@ The three runs must store bit-identical chunk files. The machine's load
 average is printed with them: on a shared machine the speed-up is a lower bound.
 
 Model size: one design (closed loop, eigenvalues, disk margin, 30 s crew
-response, neutral-stiffness scan; :func:`studies.payload_metrics.design_metrics`)
+response, neutral stiffness; :func:`studies.payload_metrics.design_metrics`)
 on a free-floating chain of N flexible bodies (3 rotational degrees of freedom
 each, translation rigid at every joint), a 1 Hz CMG loop on the base and the
 line of sight on the tip body, from about 70 to 420 closed-loop states. The
@@ -68,13 +68,14 @@ def _throughput_rows() -> list[dict]:
     iog = OptionModel.load("iog", THROUGHPUT.iog_bandwidth_hz, (0.2, 100.0))
     p = iog.base
     A = close_loop(get_entry("iog").builder(p).to_statespace(), iog.loop(p)).A
-    t_eig, _ = best_of(lambda: np.linalg.eigvals(A), repeats=5)
+    t_eig, _ = best_of(lambda: np.linalg.eigvals(A), repeats=7)
     rows = [{"benchmark": "payload design cost", "case": "one IPS design, one process",
              "arcsec_s": t_serial / n, "baseline": "-", "baseline_s": float("nan"),
              "accuracy": f"{t_serial / n / t_eig:.0f}x one eigvals ({t_eig * 1e3:.2f} ms)",
              "note": f"mean over the 3 options; floor: eigvals of the {A.shape[0]}-state IOG "
-                     "closed loop; the neutral-stiffness scan (about 35 eigenvalue problems) "
-                     "dominates"}]
+                     "closed loop; per design: closed loop, eigenvalues, 3-channel disk "
+                     "margin, 30 s crew response and the neutral stiffness",
+             "eig_ratio": t_serial / n / t_eig, "eig_s": t_eig, "target": 20}]
     for name, t, stored, warm_s in (("local pool, 2 workers", t_local, local, t_warm_local),
                                     ("dask LocalCluster, 2 workers", t_dask, dask, t_warm_dask)):
         rows.append({
@@ -152,6 +153,72 @@ def _scaling_rows() -> list[dict]:
     return rows
 
 
+def _neutral_rows() -> list[dict]:
+    """Neutral stiffness of each option's nominal design: direct solve vs the former scan.
+
+    Ours: :func:`design.stiffness.neutral_stiffness` with ``complete=False`` as
+    the sweep calls it (batched grid walked down from the top, Newton on the
+    critical eigenvalue). Baseline: the former method, a full scan of the
+    spectral abscissa on the same grid with every sign change refined by
+    Brent's method (:func:`design.locus.imaginary_axis_crossings`, rtol 1e-9).
+    The accuracy is each against a fine bisection (1e-14) of the topmost sign
+    change of a 400-point scan.
+    """
+    import math
+
+    from design.locus import imaginary_axis_crossings
+    from design.loops import closed_loop_matrices, free_eigenvalue_count
+    from design.lti import spectral_abscissa
+    from design.stiffness import family_from_model, neutral_stiffness
+    from studies.payload_metrics import CARRIER, NEUTRAL_GRID
+
+    rows = []
+    for option in ("iog", "sepb", "fp"):
+        om = OptionModel.load(option, getattr(ps.Config(), f"{option}_bandwidth_hz"),
+                              tuple(ps.Config().neutral_search_hz))
+        p = om.base
+        model, loop = get_entry(option).builder(p), om.loop(p)
+        plant = model.to_statespace()
+        n_free = free_eigenvalue_count(plant, loop)
+        family = family_from_model(model, CARRIER[option],
+                                   lambda m, lp=loop: closed_loop_matrices(m.to_statespace(),
+                                                                           lp)[0], n_free)
+        lo, hi = 1e-4, 1e2
+        t_ours, ours = best_of(lambda f=family: neutral_stiffness(
+            f, lo, hi, n_grid=NEUTRAL_GRID, complete=False))
+        t_old, old = best_of(lambda f=family: imaginary_axis_crossings(
+            f.matrix, lo, hi, n_rigid=f.n_rigid, n_grid=NEUTRAL_GRID))
+        A = family.matrix(1.0)
+        t_eig, _ = best_of(lambda a=A: np.linalg.eigvals(a), repeats=7)
+
+        def abscissa(x, f=family):
+            return spectral_abscissa(f.matrix(x), f.n_rigid)
+
+        grid = np.geomspace(lo, hi, 400)
+        unstable = np.flatnonzero([abscissa(x) >= 0 for x in grid])
+        if unstable.size and unstable[-1] + 1 < grid.size:
+            a, b = grid[unstable[-1]], grid[unstable[-1] + 1]
+            while b - a > 1e-14 * b:
+                mid = math.sqrt(a * b)
+                a, b = (mid, b) if abscissa(mid) >= 0 else (a, mid)
+            ref = b
+        else:
+            ref = math.inf if unstable.size else lo
+        old_factor = old[-1].parameter if old else lo
+
+        def err(x):
+            return "0" if x == ref else f"{abs(x - ref) / ref:.0e}"
+
+        rows.append({"benchmark": "neutral stiffness", "case": f"{option} nominal, p 1e-4..1e2",
+                     "arcsec_s": t_ours, "baseline": "full scan + Brent (former)",
+                     "baseline_s": t_old,
+                     "accuracy": f"vs fine bisection: arcsec {err(ours.factor)} | former "
+                                 f"{err(old_factor)}",
+                     "note": f"{ours.evaluations} eigenvalue problems; {A.shape[0]}-state loop",
+                     "eig_ratio": t_ours / t_eig, "eig_s": t_eig})
+    return rows
+
+
 def cases() -> list[dict]:
-    return _throughput_rows() + _scaling_rows()
+    return _neutral_rows() + _throughput_rows() + _scaling_rows()
 

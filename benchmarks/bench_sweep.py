@@ -68,7 +68,7 @@ def cases() -> list[dict]:
     t_base, (base_peaks, base_stable) = best_of(
         lambda: _baseline(sa, p, plant, los, last.t, last.u), repeats=2)
     cl = close_loop(plant, gimbal_loop(p, 2.0, sa))
-    t_eig, _ = best_of(lambda: np.linalg.eigvals(cl.A), repeats=5)
+    t_eig, _ = best_of(lambda: np.linalg.eigvals(cl.A), repeats=7)
     return [{
         "benchmark": "design sweep",
         "case": "100 IOG designs, 20 s at 200 Hz",
@@ -78,4 +78,5 @@ def cases() -> list[dict]:
         "note": f"per design {t_ours / BANDWIDTHS_HZ.size * 1e3:.1f} ms = "
                 f"{t_ours / BANDWIDTHS_HZ.size / t_eig:.0f}x one eigvals of the "
                 f"{cl.nstates}-state closed loop ({t_eig * 1e3:.2f} ms); the baseline input "
-                "is sampled (jumps ramp over one step), ours exact"}]
+                "is sampled (jumps ramp over one step), ours exact",
+        "eig_ratio": t_ours / BANDWIDTHS_HZ.size / t_eig, "eig_s": t_eig, "target": 10}]
