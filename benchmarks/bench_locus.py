@@ -8,9 +8,9 @@ accuracy is the largest relative pole error, after optimal matching, against
 ``numpy.linalg.eigvals(A - k B C)`` at every 50th gain; python-control finds
 polynomial roots. The per-gain cost is given in units of one ``eigvals`` of
 the 0 dB closed-loop matrix (target <= 1.2x; ours reduces the rank-one gain
-family to Hessenberg form once and runs one Hessenberg QR per gain). The note also times the adaptive mode, where
-``root_locus`` chooses its own gains (2° steps, branch-safe) over the same
-range. Times: best of three.
+family to Hessenberg form once and runs one Hessenberg QR per gain). The
+note also times the adaptive mode, where ``root_locus`` chooses its own gains
+(2° steps, branch-safe) over the same range. Times: best of three.
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ import numpy as np
 import scipy.optimize
 from timing import best_of as _best_of
 
-from design.controllers import pd_rolloff_controller
-from design.locus import root_locus
-from plants.modal import benchmark_plant
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.locus import root_locus
+from arcsec.plants.modal import benchmark_plant
 
 GAINS = np.geomspace(1e-2, 1e2, 1000)
 
@@ -45,7 +45,7 @@ def cases() -> list[dict]:
         L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
         label = f"{L.nstates}-state"
         A_cl = L.A - L.B @ L.C
-        t_eig, _ = _best_of(lambda: np.linalg.eigvals(A_cl), repeats=7)
+        t_eig, _ = _best_of(lambda a=A_cl: np.linalg.eigvals(a), repeats=7)
         t_ours, ours = _best_of(lambda L=L: root_locus(L, GAINS, max_step_deg=None))
         err_ours = _pole_error(L, ours.gains, ours.poles)
         try:

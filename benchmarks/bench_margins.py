@@ -23,9 +23,9 @@ import numpy as np
 import scipy.optimize
 from timing import best_of as _best_of
 
-from design.controllers import pd_rolloff_controller
-from design.margins import loop_margins
-from plants.modal import benchmark_plant
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.margins import loop_margins
+from arcsec.plants.modal import benchmark_plant
 
 OMEGA = np.geomspace(1e-1, 1e4, 2000)
 
@@ -63,7 +63,7 @@ def cases() -> list[dict]:
         L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
         label = f"{L.nstates}-state"
         A_cl = control.feedback(L, 1).A
-        t_eig, _ = _best_of(lambda: np.linalg.eigvals(A_cl), repeats=7)
+        t_eig, _ = _best_of(lambda a=A_cl: np.linalg.eigvals(a), repeats=7)
         t_ours, m = _best_of(lambda L=L: loop_margins(L))
         ref = _reference(L, m)
         ours = (f"arcsec GM/PM/DM err {_err(m.gain_margin, ref['gm'])}/"

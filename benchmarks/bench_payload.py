@@ -20,6 +20,7 @@ eigenvalue problems, and each cost as a multiple of one
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import time
@@ -27,14 +28,14 @@ import time
 import numpy as np
 from timing import best_of
 
-from design.gains import table_gains
-from design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
-from plants.multibody import Assembly
-from plants.registry import get_entry
-from studies import payload_sensitivity as ps
-from studies.ips_loops import calibrated
-from studies.payload_metrics import OptionModel, design_metrics, evaluate_chunk
-from studies.sweep_exec import run_chunks
+from arcsec.design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.ips.loops import calibrated
+from arcsec.plants.multibody import Assembly
+from arcsec.plants.registry import get_entry
+from arcsec.studies.framework.sweep_exec import run_chunks
+from arcsec.studies.ips import payload_sensitivity as ps
+from arcsec.studies.ips.payload_metrics import OptionModel, design_metrics, evaluate_chunk
 
 THROUGHPUT = ps.Config(n_per_option=16, chunk_size=2)
 CHAIN_LINKS = (8, 16, 32, 48, 66)
@@ -164,15 +165,14 @@ def _neutral_rows() -> list[dict]:
     The accuracy is each against a fine bisection (1e-14) of the topmost sign
     change of a 400-point scan.
     """
-    import math
-
-    from design.locus import imaginary_axis_crossings
-    from design.loops import closed_loop_matrices, free_eigenvalue_count
-    from design.lti import spectral_abscissa
-    from design.stiffness import family_from_model, neutral_stiffness
-    from studies.payload_metrics import CARRIER, NEUTRAL_GRID
+    from arcsec.design.locus import imaginary_axis_crossings
+    from arcsec.design.loops import closed_loop_matrices, free_eigenvalue_count
+    from arcsec.design.lti import spectral_abscissa
+    from arcsec.design.stiffness import family_from_model, neutral_stiffness
+    from arcsec.studies.ips.payload_metrics import CARRIER, NEUTRAL_GRID
 
     rows = []
+    lo, hi = 1e-4, 1e2
     for option in ("iog", "sepb", "fp"):
         om = OptionModel.load(option, getattr(ps.Config(), f"{option}_bandwidth_hz"),
                               tuple(ps.Config().neutral_search_hz))
@@ -183,7 +183,6 @@ def _neutral_rows() -> list[dict]:
         family = family_from_model(model, CARRIER[option],
                                    lambda m, lp=loop: closed_loop_matrices(m.to_statespace(),
                                                                            lp)[0], n_free)
-        lo, hi = 1e-4, 1e2
         t_ours, ours = best_of(lambda f=family: neutral_stiffness(
             f, lo, hi, n_grid=NEUTRAL_GRID, complete=False))
         t_old, old = best_of(lambda f=family: imaginary_axis_crossings(
@@ -206,7 +205,7 @@ def _neutral_rows() -> list[dict]:
             ref = math.inf if unstable.size else lo
         old_factor = old[-1].parameter if old else lo
 
-        def err(x):
+        def err(x, ref=ref):
             return "0" if x == ref else f"{abs(x - ref) / ref:.0e}"
 
         rows.append({"benchmark": "neutral stiffness", "case": f"{option} nominal, p 1e-4..1e2",

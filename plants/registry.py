@@ -8,13 +8,13 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
-from .ips import build_floated_pallet, build_gimbal_system
-from .leveling import JOINTS, LEVELING_SCHEMA, Pendulum, build_leveling
-from .params import ParamSet, load_params
-from .schema import SCHEMAS as _BASE_SCHEMAS
-from .second_order import SecondOrderModel
-from .slewing_linear import build_slewing_linear
-from .two_body import build_two_body
+from arcsec.plants.ips.six_body import build_floated_pallet, build_gimbal_system
+from arcsec.plants.ips.slewing_linear import build_slewing_linear
+from arcsec.plants.ips.two_body import build_two_body
+from arcsec.plants.leveling.pendulum import JOINTS, LEVELING_SCHEMA, Pendulum, build_leveling
+from arcsec.plants.params import ParamSet, load_params
+from arcsec.plants.schema import SCHEMAS as _BASE_SCHEMAS
+from arcsec.plants.second_order import SecondOrderModel
 
 PARAMS_DIR = Path(__file__).parent / "params"
 SCHEMAS = {**_BASE_SCHEMAS, **LEVELING_SCHEMA}
@@ -125,3 +125,12 @@ def get_entry(name: str) -> PlantEntry:
         hint = f"; did you mean '{close[0]}'?" if close else ""
         raise KeyError(f"unknown plant '{name}'{hint} (have: {', '.join(PLANTS)})")
     return PLANTS[name]
+
+
+def param_files_in_use() -> dict[str, Path]:
+    """The parameter file each kind is read from now: built-in, or its ``--params`` replacement."""
+    files = {}
+    for path in sorted({e.params_file for e in PLANTS.values()} | set(SHARED_PARAMS.values())):
+        kind = load_params(path, SCHEMAS).kind
+        files[kind] = _REPLACEMENTS.get(kind, path)
+    return files

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from design.controllers import pd_rolloff_controller
-from design.freqresp import SisoResponse
-from design.margins import MAGNITUDE_FLOOR, loop_margins
-from plants.modal import benchmark_plant
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.freqresp import SisoResponse
+from arcsec.design.margins import MAGNITUDE_FLOOR, loop_margins
+from arcsec.plants.modal import benchmark_plant
 
 
 def loop_matrices(n_modes: int):

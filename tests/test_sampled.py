@@ -19,9 +19,8 @@ import scipy.optimize
 from numpy.testing import assert_allclose
 from threadpoolctl import threadpool_limits
 
-from design.disturbance import CrewMotionProfile
-from design.gains import table_gains
-from design.loops import (
+from arcsec.design.constants import ARCSEC_PER_RAD
+from arcsec.design.loops import (
     Gyro,
     LoopChannel,
     PointingLoop,
@@ -34,8 +33,8 @@ from design.loops import (
     rate_position_integral,
     series,
 )
-from design.margins import loop_margins
-from design.sampled import (
+from arcsec.design.margins import loop_margins
+from arcsec.design.sampled import (
     LoopSampler,
     SampledDisturbance,
     crew_disturbance,
@@ -45,23 +44,24 @@ from design.sampled import (
     simulate_sampled,
     tustin,
 )
-from design.timeresponse import simulate_foh
-from plants.registry import build_plant, plant_params
-from studies.ips_loops import (
-    ARCSEC_PER_RAD,
+from arcsec.design.timeresponse import simulate_foh
+from arcsec.plants.ips.crew import CrewMotionProfile
+from arcsec.plants.ips.gains import table_gains
+from arcsec.plants.ips.loops import (
     CREW_INPUTS,
     calibrated,
     crew_direction,
     gimbal_loop,
     peak_los_arcsec,
 )
-from studies.sampling_quantisation import (
+from arcsec.plants.registry import build_plant, plant_params
+from arcsec.studies.ips.sampling_model import (
     Config,
     nominal_design,
     quantised_extra_arcsec,
-    run,
     sampling_contribution,
 )
+from arcsec.studies.ips.sampling_quantisation import run
 
 # ---------------------------------------------------------------- fixtures
 

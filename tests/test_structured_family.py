@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from design.controllers import pd_rolloff_controller
-from design.hessenberg import RankOneFamily
-from design.lti import spectral_abscissa
-from design.stiffness import neutral_stiffness
-from plants.modal import benchmark_plant
-from studies import flex_single_axis
+from arcsec.design.controllers import pd_rolloff_controller
+from arcsec.design.hessenberg import RankOneFamily
+from arcsec.design.lti import spectral_abscissa
+from arcsec.design.stiffness import neutral_stiffness
+from arcsec.plants.modal import benchmark_plant
+from arcsec.studies.ips import flex_single_axis
 
 EPS = np.finfo(float).eps
 

@@ -11,7 +11,7 @@ cancellation (``sin(βt)/β = t·sinc(βt/π)``).
 import numpy as np
 import pytest
 
-from design.timeresponse import MODAL_COND_LIMIT, MODAL_ERROR_LIMIT, simulate_foh
+from arcsec.design.timeresponse import MODAL_COND_LIMIT, MODAL_ERROR_LIMIT, simulate_foh
 
 T = np.arange(2001) * 0.01
 
