@@ -12,8 +12,9 @@ original matrices) to 1e-12 relative in frequency (phase crossings where
 ``|L|`` is below :data:`MAGNITUDE_FLOOR` are dropped as numerically
 meaningless), and the peaks of ``|S|``, ``|T|`` and of the disk-margin function
 ``|S + (σ - 1)/2|`` (Seiler, Packard & Gahinet, "An introduction to disk
-margins", IEEE CSM 2020), refined by bounded scalar optimisation. Stability is
-decided from the eigenvalues of the closed-loop state matrix, never from the grid.
+margins", IEEE CSM 2020), refined by Brent's method on their exact slope.
+Stability is decided from the eigenvalues of the closed-loop state matrix, never
+from the grid.
 
 :func:`loop_at_a_time_margins` breaks one channel of a square MIMO loop at a
 time with the other channels closed.
@@ -377,19 +378,37 @@ def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Cro
     return sorted(out, key=lambda c: (c.freq_rad_s, c.kind))
 
 
-def _peak(resp: SisoResponse, gain, grid: np.ndarray, Lw: np.ndarray) -> Peak:
-    """Refined maximum over ω of ``gain(L(jω))``, started from the grid's local maxima."""
-    values = gain(Lw)
+def _peak(resp: SisoResponse, h, dh, grid: np.ndarray, Lw: np.ndarray) -> Peak:
+    """Refined maximum over ω of ``|h(L(jω))|``, started from the grid's local maxima.
+
+    ``dh`` is the derivative of ``h`` in L. A grid maximum with neighbours
+    ``lo < ω_i < hi`` is refined by Brent's method on the exact slope
+    ``d|h|/dω = Re(conj(h) h'(L) dL/dω)/|h|`` (to 1e-10 relative in ω) when the
+    slope changes sign over ``[lo, hi]``, else by bounded scalar maximisation.
+    """
+    values = np.abs(h(Lw))
     padded = np.concatenate(([-np.inf], values, [-np.inf]))
     local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
-    best = Peak(float(values.max()), float(grid[np.argmax(values)]))
+    w_max = float(grid[np.argmax(values)])
+    best = Peak(float(abs(h(resp.at(w_max)))), w_max)
+
+    def slope(w):
+        value, d_value = resp.with_slope(w)
+        hv = h(value)
+        return (np.conj(hv) * dh(value) * d_value).real / abs(hv)
+
     for i in local[values[local] >= _PEAK_CANDIDATE_RATIO * best.value]:
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        res = scipy.optimize.minimize_scalar(lambda w: -gain(resp.at(w)), bounds=(lo, hi),
-                                             method="bounded",
-                                             options={"xatol": 1e-10 * grid[i]})
-        if -res.fun > best.value:
-            best = Peak(float(-res.fun), float(res.x))
+        if lo < hi and slope(lo) > 0 > slope(hi):
+            w = scipy.optimize.brentq(slope, lo, hi, xtol=1e-10 * grid[i], rtol=1e-12)
+            peak = float(abs(h(resp.at(w))))
+        else:
+            res = scipy.optimize.minimize_scalar(lambda w: -abs(h(resp.at(w))), bounds=(lo, hi),
+                                                 method="bounded",
+                                                 options={"xatol": 1e-10 * grid[i]})
+            w, peak = float(res.x), float(-res.fun)
+        if peak > best.value:
+            best = Peak(peak, float(w))
     return best
 
 
@@ -432,14 +451,17 @@ def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
         grid = grid[grid > 0]
     Lw = resp.scan(grid)
     shift = (skew - 1) / 2
-    disk_peak = _peak(resp, lambda v: np.abs(1 / (1 + v) + shift), grid, Lw)
+    def sensitivity_slope(v):
+        return -1 / (1 + v) ** 2
+
+    disk_peak = _peak(resp, lambda v: 1 / (1 + v) + shift, sensitivity_slope, grid, Lw)
     disk = DiskMargin.from_alpha(1 / disk_peak.value if stable else 0.0, skew,
                                  disk_peak.freq_rad_s)
     return LoopMargins(
         stable=bool(stable), closed_loop_abscissa=abscissa,
         crossings=tuple(_crossings(resp, grid, Lw)),
-        ms=_peak(resp, lambda v: np.abs(1 / (1 + v)), grid, Lw),
-        mt=_peak(resp, lambda v: np.abs(v / (1 + v)), grid, Lw),
+        ms=_peak(resp, lambda v: 1 / (1 + v), sensitivity_slope, grid, Lw),
+        mt=_peak(resp, lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2, grid, Lw),
         disk=disk, n_grid=int(grid.size))
 
 
