@@ -22,6 +22,7 @@ import control
 import numpy as np
 import scipy.optimize
 from timing import best_of as _best_of
+from timing import floor_per_call
 
 from arcsec.design.controllers import pd_rolloff_controller
 from arcsec.design.margins import loop_margins
@@ -63,8 +64,8 @@ def cases() -> list[dict]:
         L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
         label = f"{L.nstates}-state"
         A_cl = control.feedback(L, 1).A
-        t_eig, _ = _best_of(lambda a=A_cl: np.linalg.eigvals(a), repeats=7)
         t_ours, m = _best_of(lambda L=L: loop_margins(L))
+        t_eig = floor_per_call(lambda a=A_cl: np.linalg.eigvals(a), t_ours)
         ref = _reference(L, m)
         ours = (f"arcsec GM/PM/DM err {_err(m.gain_margin, ref['gm'])}/"
                 f"{_err(m.phase_margin_deg, ref['pm'])}/{_err(m.disk.alpha, ref['alpha'])}")

@@ -26,7 +26,7 @@ import tempfile
 import time
 
 import numpy as np
-from timing import best_of
+from timing import best_of, floor_per_call
 
 from arcsec.design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
 from arcsec.plants.ips.gains import table_gains
@@ -69,7 +69,7 @@ def _throughput_rows() -> list[dict]:
     iog = OptionModel.load("iog", THROUGHPUT.iog_bandwidth_hz, (0.2, 100.0))
     p = iog.base
     A = close_loop(get_entry("iog").builder(p).to_statespace(), iog.loop(p)).A
-    t_eig, _ = best_of(lambda: np.linalg.eigvals(A), repeats=7)
+    t_eig = floor_per_call(lambda: np.linalg.eigvals(A), t_serial / n)
     rows = [{"benchmark": "payload design cost", "case": "one IPS design, one process",
              "arcsec_s": t_serial / n, "baseline": "-", "baseline_s": float("nan"),
              "accuracy": f"{t_serial / n / t_eig:.0f}x one eigvals ({t_eig * 1e3:.2f} ms)",
@@ -138,7 +138,7 @@ def _scaling_rows() -> list[dict]:
         A = close_loop(model.to_statespace(), loop).A
         t_design, _ = best_of(lambda m=model, lp=loop, j=joint, f=f_hz: design_metrics(
             m, lp, profile, j, f, (0.2, 100.0)), repeats=1 if n_links > 32 else 2)
-        t_eig, _ = best_of(lambda a=A: np.linalg.eigvals(a), repeats=3)
+        t_eig = floor_per_call(lambda a=A: np.linalg.eigvals(a), min(t_design, 2.0))
         states.append(A.shape[0])
         costs.append(t_design)
         floors.append(t_eig)
@@ -188,7 +188,7 @@ def _neutral_rows() -> list[dict]:
         t_old, old = best_of(lambda f=family: imaginary_axis_crossings(
             f.matrix, lo, hi, n_rigid=f.n_rigid, n_grid=NEUTRAL_GRID))
         A = family.matrix(1.0)
-        t_eig, _ = best_of(lambda a=A: np.linalg.eigvals(a), repeats=7)
+        t_eig = floor_per_call(lambda a=A: np.linalg.eigvals(a), t_ours)
 
         def abscissa(x, f=family):
             return spectral_abscissa(f.matrix(x), f.n_rigid)

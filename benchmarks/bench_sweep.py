@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import control
 import numpy as np
-from timing import best_of
+from timing import best_of, floor_per_call
 
 from arcsec.design.loops import close_loop, closed_loop_matrices
 from arcsec.design.timeresponse import simulate_profile
@@ -68,7 +68,7 @@ def cases() -> list[dict]:
     t_base, (base_peaks, base_stable) = best_of(
         lambda: _baseline(sa, p, plant, los, last.t, last.u), repeats=2)
     cl = close_loop(plant, gimbal_loop(p, 2.0, sa))
-    t_eig, _ = best_of(lambda: np.linalg.eigvals(cl.A), repeats=7)
+    t_eig = floor_per_call(lambda: np.linalg.eigvals(cl.A), t_ours / BANDWIDTHS_HZ.size)
     return [{
         "benchmark": "design sweep",
         "case": "100 IOG designs, 20 s at 200 Hz",
