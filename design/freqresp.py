@@ -119,9 +119,11 @@ class SisoResponse:
         s = 1j * omega.ravel()
         y = self._triangular(np.broadcast_to(self._b[:, None], (self._b.size, s.size)), s)
         x = self._to_x @ y
-        for _ in range(_REFINEMENT_STEPS):
+        for _ in range(_REFINEMENT_STEPS - 1):
             x += self._to_x @ self._triangular(self._to_y @ self._residual(x, s), s)
-        return (self._cx @ x + self._d).reshape(omega.shape)
+        # The last correction enters only the output: C (x + S Z dy) = C x + c_schur dy.
+        dy = self._triangular(self._to_y @ self._residual(x, s), s)
+        return (self._cx @ x + self._c @ dy + self._d).reshape(omega.shape)
 
     def _solve(self, s: complex, rhs: np.ndarray) -> np.ndarray:
         """``(sI - T)^-1 rhs`` by one LAPACK triangular solve (one frequency)."""
