@@ -52,7 +52,7 @@ def channel_disk_margin(L, closed_poles: np.ndarray, n_log: int = 300) -> float:
     """
     resp = SisoResponse(L)
     grid = frequency_grid(resp.poles, closed_poles, n_log=n_log, origin_tol=resp.origin_tol)
-    values = _disk_function(resp(grid))
+    values = _disk_function(resp.scan(grid))  # grid scan; the peaks are refined exactly
     padded = np.concatenate(([-np.inf], values, [-np.inf]))
     local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
     peak = float(values.max())
