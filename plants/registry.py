@@ -8,11 +8,12 @@ from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
+from arcsec.hints import did_you_mean
 from arcsec.plants.ips.six_body import build_floated_pallet, build_gimbal_system
 from arcsec.plants.ips.slewing_linear import build_slewing_linear
 from arcsec.plants.ips.two_body import build_two_body
 from arcsec.plants.leveling.pendulum import JOINTS, LEVELING_SCHEMA, Pendulum, build_leveling
-from arcsec.plants.params import ParamSet, load_params
+from arcsec.plants.params import ParamError, ParamSet, load_params
 from arcsec.plants.schema import SCHEMAS as _BASE_SCHEMAS
 from arcsec.plants.second_order import SecondOrderModel
 
@@ -94,6 +95,10 @@ def plant_params(name: str, params_file: str | Path | None = None,
     """Load (and override) the parameters of a registered plant."""
     entry = get_entry(name)
     p = load_params(params_file or _default_file(entry), SCHEMAS)
+    expected = load_params(entry.params_file, SCHEMAS).kind
+    if p.kind != expected:
+        raise ParamError(p.path, "meta.kind", f"kind '{p.kind}' does not fit plant '{name}'",
+                         f"a file of kind '{expected}'")
     return p.with_overrides(overrides) if overrides else p
 
 
@@ -119,11 +124,8 @@ def shared_params(name: str, overrides: Mapping[str, str] | None = None) -> Para
 
 def get_entry(name: str) -> PlantEntry:
     if name not in PLANTS:
-        import difflib
-
-        close = difflib.get_close_matches(name, list(PLANTS), n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise KeyError(f"unknown plant '{name}'{hint} (have: {', '.join(PLANTS)})")
+        raise KeyError(f"unknown plant '{name}'{did_you_mean(name, PLANTS)} "
+                       f"(have: {', '.join(PLANTS)})")
     return PLANTS[name]
 
 
