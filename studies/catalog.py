@@ -47,6 +47,10 @@ TITLES: dict[str, str] = {
                      "(Section 7)",
     "pointing-budget": "Combined pointing budget: crew motion, noise, sampling, quantisation, "
                        "friction",
+    "calibration-validation": "Calibration validation: leave-one-out predictions, intervals "
+                              "and sensitivities",
+    "ocr-readings": "Alternative OCR readings: the affected results under each, and the one "
+                    "the seed favours",
     "ips-trade": "Summary trade: IOG, SEPB and Floated Pallet (Tables 6-1 to 6-5)",
 }
 

@@ -39,7 +39,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
@@ -85,7 +85,8 @@ _STATUS = {0: "evaluation limit", 1: "gtol", 2: "ftol", 3: "xtol", 4: "ftol and 
 @dataclass(frozen=True)
 class Config:
     #: Targets refitted without themselves (the others get the linearised prediction only).
-    refit_targets: tuple[str, ...] = TABLE_4_1_FITTED
+    refit_targets: tuple[str, ...] = field(default=TABLE_4_1_FITTED,
+                                           metadata={"choices": RESIDUALS})
     #: Function evaluations per leave-one-out refit (least_squares max_nfev).
     max_evaluations: int = 12
 
