@@ -39,7 +39,25 @@ _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4,
 
 
 def siso_abcd(sys, what: str = "this analysis"):
-    """Return ``(A, B, C, D)`` of a SISO system, or raise ValueError naming its shape."""
+    """Return ``(A, B, C, D)`` of a SISO system, or raise ValueError naming its shape.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        The system, as :func:`design.lti.abcd`.
+    what : str, optional
+        Name of the caller, used in the error message.
+
+    Returns
+    -------
+    A, B, C, D : numpy.ndarray
+        The matrices (A in 1/s), shapes (n, n), (n, 1), (1, n), (1, 1).
+
+    Raises
+    ------
+    ValueError
+        If the system has more than one input or output.
+    """
     A, B, C, D = abcd(sys)
     if D.shape != (1, 1):
         raise ValueError(f"{what} needs a SISO system; got {D.shape[0]} output(s) "
@@ -50,8 +68,8 @@ def siso_abcd(sys, what: str = "this analysis"):
 class SisoResponse:
     """Frequency response ``G(jω) = C (jωI - A)^-1 B + D`` of a SISO system.
 
-    Build once with a control.StateSpace or an ``(A, B, C, D)`` tuple, then
-    call with an array of frequencies (rad/s) or use :meth:`at` for one
+    Build once, then call with an array of frequencies ``omega`` (rad/s, any
+    shape; returns the complex response of that shape) or use :meth:`at` for one
     frequency. Both are *exact*: the Schur-form solution is corrected by
     iterative refinement against the original matrices (the residual
     ``B - (jωI - A) x`` is formed with ``A`` itself, the correction solved in
@@ -60,9 +78,21 @@ class SisoResponse:
     loses digits to ``eps·||A||`` (1e-9..1e-8 relative near low-frequency
     modes of stiff flexible models). :meth:`scan` is the unrefined blocked
     solve, for locating crossings on a dense grid before they are refined.
-    :attr:`poles` are the eigenvalues of ``A`` (1/s) from the Schur form,
-    :attr:`feedthrough` is ``D`` (the response at infinite frequency) and
-    :attr:`origin_tol` the modulus (1/s) below which a pole counts as a zero eigenvalue.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        SISO system or its ``(A, B, C, D)`` (A in 1/s), as :func:`siso_abcd`.
+
+    Attributes
+    ----------
+    poles : numpy.ndarray of complex
+        Eigenvalues of ``A`` (1/s) from the Schur form.
+    feedthrough : float
+        ``D``, the response at infinite frequency (output units per input unit).
+    origin_tol : float
+        Modulus (1/s) below which a pole counts as a zero eigenvalue
+        (:func:`design.lti.rigid_tolerance`).
     """
 
     def __init__(self, sys):
@@ -107,7 +137,18 @@ class SisoResponse:
 
     def scan(self, omega) -> np.ndarray:
         """Unrefined response at ``omega`` (rad/s): Schur-form solve only, relative error
-        up to about ``eps·||A||/|jω - λ|`` near a pole λ. For locating crossings and peaks."""
+        up to about ``eps·||A||/|jω - λ|`` near a pole λ. For locating crossings and peaks.
+
+        Parameters
+        ----------
+        omega : array_like of float
+            Frequencies (rad/s), any shape.
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            ``G(jω)`` (output units per input unit), the shape of ``omega``.
+        """
         omega = np.asarray(omega, dtype=float)
         s = 1j * omega.ravel()
         x = self._triangular(np.broadcast_to(self._b[:, None], (self._b.size, s.size)), s)
@@ -132,7 +173,19 @@ class SisoResponse:
         return x if info == 0 else np.full_like(rhs, complex(np.inf, 0.0))  # s is a pole
 
     def state(self, omega: float) -> np.ndarray:
-        """Exact ``(jωI - A)^-1 B`` (original coordinates) at one frequency ``omega`` (rad/s)."""
+        """Exact ``(jωI - A)^-1 B`` (original coordinates) at one frequency ``omega`` (rad/s).
+
+        Parameters
+        ----------
+        omega : float
+            Frequency (rad/s).
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            The state response, length n (state units per input unit); infinite
+            entries when ``jω`` is a pole.
+        """
         s = 1j * float(omega)
         x = self._to_x @ self._solve(s, self._b)
         for _ in range(_REFINEMENT_STEPS):
@@ -140,13 +193,36 @@ class SisoResponse:
         return x
 
     def at(self, omega: float) -> complex:
-        """Exact response at one frequency ``omega`` (rad/s)."""
+        """Exact response at one frequency ``omega`` (rad/s).
+
+        Parameters
+        ----------
+        omega : float
+            Frequency (rad/s).
+
+        Returns
+        -------
+        complex
+            ``G(jω)`` (output units per input unit).
+        """
         return complex(self._cx @ self.state(omega) + self._d)
 
     def with_slope(self, omega: float) -> tuple[complex, complex]:
         """Exact ``G(jω)`` and its derivative ``dG/dω = -j C (jωI - A)^-2 B`` (s) at ``omega``.
 
         The derivative comes from the Schur form alone (it only steers Newton steps).
+
+        Parameters
+        ----------
+        omega : float
+            Frequency (rad/s).
+
+        Returns
+        -------
+        G : complex
+            Exact ``G(jω)`` (output units per input unit), as :meth:`at`.
+        dG : complex
+            ``dG/dω`` (output units per input unit times s), from the Schur form.
         """
         s = 1j * float(omega)
         y = self._solve(s, self._b)
@@ -162,13 +238,37 @@ class SisoResponse:
         return self._singular
 
     def default_grid(self, *extra_roots, n_log: int = 2000) -> np.ndarray:
-        """:func:`frequency_grid` (rad/s) for these poles, the zeros and ``extra_roots`` (1/s)."""
+        """:func:`frequency_grid` (rad/s) for these poles, the zeros and ``extra_roots`` (1/s).
+
+        Parameters
+        ----------
+        *extra_roots : array_like of complex
+            More roots (1/s) to resolve, as ``root_sets`` of :func:`frequency_grid`.
+        n_log : int, optional
+            Logarithmic points, as :func:`frequency_grid`.
+
+        Returns
+        -------
+        numpy.ndarray
+            Sorted frequencies (rad/s).
+        """
         return frequency_grid(self.poles, transmission_zeros(self._sys), *extra_roots,
                               n_log=n_log, origin_tol=self.origin_tol)
 
 
 def transmission_zeros(sys) -> np.ndarray:
-    """Finite zeros of a SISO system (1/s): finite eigenvalues of the Rosenbrock pencil (QZ)."""
+    """Finite zeros of a SISO system (1/s): finite eigenvalues of the Rosenbrock pencil (QZ).
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        SISO system, as :func:`siso_abcd`.
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        The finite transmission zeros (1/s).
+    """
     A, B, C, D = siso_abcd(sys, "transmission_zeros")
     n = A.shape[0]
     _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
@@ -185,11 +285,26 @@ def frequency_grid(*root_sets, n_log: int = 2000, decades: float = 2.0,
                    damping_limit: float = 0.3, origin_tol: float = 0.0) -> np.ndarray:
     """Sorted frequency grid (rad/s) resolving the given poles and zeros (1/s).
 
-    ``n_log`` points are spaced logarithmically from ``decades`` below the
-    smallest to ``decades`` above the largest root modulus (roots with modulus
-    <= ``origin_tol`` are ignored; 0.01..100 rad/s when none is left). Around every
-    root with ``Im > 0`` and damping ratio below ``damping_limit``, 13 more
-    points sit at ``Im(λ) + t |Re(λ)|`` for t in ±{0, 1/4, 1/2, 1, 2, 4, 8}.
+    Parameters
+    ----------
+    *root_sets : array_like of complex
+        Poles and zeros (1/s), any number of arrays; non-finite roots are ignored.
+    n_log : int, optional
+        Number of logarithmically spaced points, from ``decades`` below the smallest
+        to ``decades`` above the largest root modulus (0.01..100 rad/s when no root
+        is left).
+    decades : float, optional
+        Margin of the logarithmic span beyond the root moduli, decades.
+    damping_limit : float, optional
+        Damping ratio (dimensionless) below which a root with ``Im > 0`` gets 13 more
+        points at ``Im(λ) + t |Re(λ)|`` (rad/s) for t in ±{0, 1/4, 1/2, 1, 2, 4, 8}.
+    origin_tol : float, optional
+        Roots with modulus at most this (1/s) are ignored.
+
+    Returns
+    -------
+    numpy.ndarray
+        Sorted unique frequencies (rad/s).
     """
     roots = np.concatenate([np.ravel(np.asarray(r, dtype=complex)) for r in root_sets]
                            or [np.zeros(0, complex)])

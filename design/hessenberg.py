@@ -69,7 +69,13 @@ class _Hseqr:
 class RankOneFamily:
     """``A(k) = A0 + k b c^T`` (1/s) reduced once; :meth:`eigvals` per k costs one Hessenberg QR.
 
-    ``A0`` is n x n, ``b`` and ``c`` length-n vectors (real).
+    Parameters
+    ----------
+    A0 : numpy.ndarray
+        Real n x n matrix at ``k = 0`` (1/s).
+    b, c : numpy.ndarray
+        Real length-n vectors of the rank-one term; ``k b c^T`` is in 1/s, so their units
+        are those of the loop's input and output with ``k`` in the inverse of both.
     """
 
     def __init__(self, A0: np.ndarray, b: np.ndarray, c: np.ndarray):
@@ -96,18 +102,51 @@ class RankOneFamily:
         self._hseqr = _Hseqr(n)
 
     def matrix(self, k: float) -> np.ndarray:
-        """Upper Hessenberg matrix similar to ``A(k)``."""
+        """Upper Hessenberg matrix similar to ``A(k)``.
+
+        Parameters
+        ----------
+        k : float
+            Family parameter (the loop gain of a root locus; units that make ``k b c^T`` 1/s).
+
+        Returns
+        -------
+        numpy.ndarray
+            The n x n Hessenberg matrix (1/s), orthogonally similar to the balanced ``A(k)``.
+        """
         H = self.H0.copy()
         H[0] += k * self.row
         return H
 
     def eigvals(self, k: float) -> np.ndarray:
-        """Eigenvalues (1/s) of ``A(k)``."""
+        """Eigenvalues (1/s) of ``A(k)``.
+
+        Parameters
+        ----------
+        k : float
+            Family parameter, as :meth:`matrix`.
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            The n eigenvalues (1/s), in LAPACK's order.
+        """
         H = self._hseqr.h
         H[...] = self.H0
         H[0] += k * self.row
         return self._hseqr(H)
 
     def eigvals_many(self, ks) -> np.ndarray:
-        """Eigenvalues at each of the parameters ``ks``, shape (len(ks), n)."""
+        """Eigenvalues at each of the parameters ``ks``, shape (len(ks), n).
+
+        Parameters
+        ----------
+        ks : array_like of float
+            Family parameters, as :meth:`matrix` (flattened).
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            Eigenvalues (1/s), one row per parameter, shape (len(ks), n).
+        """
         return np.array([self.eigvals(float(k)) for k in np.ravel(ks)])

@@ -35,7 +35,25 @@ _TINY = np.finfo(float).tiny
 
 
 def closed_loop_matrix(A, B, C, D, gain: float = 1.0) -> np.ndarray:
-    """State matrix ``A - k B (I + k D)^-1 C`` of the loop ``k·(A, B, C, D)`` closed by -I."""
+    """State matrix ``A - k B (I + k D)^-1 C`` of the loop ``k·(A, B, C, D)`` closed by -I.
+
+    Parameters
+    ----------
+    A, B, C, D : numpy.ndarray
+        Loop transfer matrices (A in 1/s; B, C, D in the loop's input and output units).
+    gain : float, optional
+        Loop gain k (dimensionless multiplier of ``L``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Closed-loop state matrix (1/s), the shape of ``A``.
+
+    Raises
+    ------
+    ValueError
+        If ``I + k D`` is singular (condition number above 1e12): the loop is ill-posed.
+    """
     D = np.atleast_2d(D)
     M = np.eye(D.shape[0]) + gain * D
     if np.linalg.cond(M) > 1e12:
@@ -47,8 +65,16 @@ def closed_loop_matrix(A, B, C, D, gain: float = 1.0) -> np.ndarray:
 class AxisCrossing:
     """A pole crossing the imaginary axis at ``parameter`` and ``freq_rad_s`` (>= 0).
 
-    ``direction`` is "destabilising" (into the right half-plane) or
-    "stabilising" as the parameter increases.
+    Attributes
+    ----------
+    parameter : float
+        Parameter value of the crossing (the caller's unit; a loop gain for
+        :func:`gain_crossings`).
+    freq_rad_s : float
+        Imaginary part of the crossing pole (rad/s, >= 0).
+    direction : str
+        "destabilising" (into the right half-plane) or "stabilising" as the parameter
+        increases.
     """
 
     parameter: float
@@ -57,9 +83,18 @@ class AxisCrossing:
 
     @property
     def freq_hz(self) -> float:
+        """Crossing frequency (Hz)."""
         return self.freq_rad_s / (2 * math.pi)
 
     def to_dict(self) -> dict:
+        """JSON-friendly: the fields and ``freq_hz`` (Hz).
+
+        Returns
+        -------
+        dict
+            ``{"parameter": caller's unit, "freq_rad_s": rad/s, "freq_hz": Hz,
+            "direction": str}``.
+        """
         return {"parameter": float(self.parameter), "freq_rad_s": float(self.freq_rad_s),
                 "freq_hz": self.freq_hz, "direction": self.direction}
 
@@ -120,9 +155,21 @@ def _sign_changes(real: np.ndarray, size: np.ndarray) -> np.ndarray:
 class ParameterLocus:
     """Eigenvalues of ``A(p)`` over sorted parameters, branch-ordered.
 
-    ``parameters`` has shape (n,), ``poles`` shape (n, m) with column j one
-    continuous branch; m = n_states - n_rigid (rigid eigenvalues dropped).
-    ``resolved`` is False when adaptive refinement hit its point budget.
+    Attributes
+    ----------
+    parameters : numpy.ndarray
+        Sorted parameter values (the caller's unit), shape (n,).
+    poles : numpy.ndarray of complex
+        Eigenvalues (1/s), shape (n, m), column j one continuous branch;
+        m = n_states - n_rigid (rigid eigenvalues dropped).
+    n_rigid : int
+        Eigenvalues at the origin dropped at every parameter.
+    resolved : bool
+        False when adaptive refinement hit its point budget.
+    matrix_at : callable
+        p -> ``A(p)`` (1/s).
+    eigs_at : callable or None
+        p -> the kept eigenvalues (1/s), when faster than ``eigvals(matrix_at(p))``.
     """
 
     parameters: np.ndarray
@@ -139,7 +186,18 @@ class ParameterLocus:
         return _flexible_eigs(self.matrix_at(p), self.n_rigid)
 
     def at(self, p: float) -> np.ndarray:
-        """Eigenvalues at ``p`` (computed exactly), ordered like the branches nearest ``p``."""
+        """Eigenvalues at ``p`` (computed exactly), ordered like the branches nearest ``p``.
+
+        Parameters
+        ----------
+        p : float
+            Parameter value (the caller's unit).
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            The m kept eigenvalues (1/s), branch-ordered.
+        """
         nearest = int(np.argmin(np.abs(self.parameters - p)))
         return _match(self.poles[nearest], self._eigs(p))
 
@@ -148,6 +206,12 @@ class ParameterLocus:
 
         Of a complex-conjugate pair only the branch in the upper half-plane is
         reported; a real pole crossing through the origin reports frequency 0.
+
+        Returns
+        -------
+        list of AxisCrossing
+            The crossings (parameter in the caller's unit, frequency in rad/s), sorted by
+            parameter.
         """
         out = []
         size = np.abs(self.poles).max(axis=1, keepdims=True, initial=0.0)
@@ -169,7 +233,14 @@ class ParameterLocus:
         return sorted(out, key=lambda c: c.parameter)
 
     def to_dict(self) -> dict:
-        """JSON-friendly: parameter values and branch-ordered poles as [re, im] pairs."""
+        """JSON-friendly: parameter values and branch-ordered poles as [re, im] pairs.
+
+        Returns
+        -------
+        dict
+            ``{"<parameter_name>s": list, "poles": [[[re, im], ...], ...] (1/s),
+            "n_rigid": int, "resolved": bool}``.
+        """
         return {self.parameter_name + "s": self.parameters.tolist(),
                 "poles": np.stack([self.poles.real, self.poles.imag], axis=-1).tolist(),
                 "n_rigid": int(self.n_rigid), "resolved": bool(self.resolved)}
@@ -183,6 +254,7 @@ class RootLocus(ParameterLocus):
 
     @property
     def gains(self) -> np.ndarray:
+        """Loop gains k (dimensionless), the :attr:`parameters`."""
         return self.parameters
 
 
@@ -228,9 +300,33 @@ def parameter_locus(A_of_p, p_values, *, n_rigid: int = 0, max_step_deg: float |
                     max_points: int = 5000) -> ParameterLocus:
     """Branch-matched eigenvalues of ``A(p)`` at ``p_values``.
 
-    ``A_of_p`` is a callable p -> A or an affine pair ``(A0, A1)`` for
-    ``A0 + p A1``. With ``max_step_deg`` set, intervals are bisected until no
-    branch moves more than that angle (as seen from the origin) per step.
+    Parameters
+    ----------
+    A_of_p : callable or tuple of numpy.ndarray
+        A callable p -> A (1/s), or an affine pair ``(A0, A1)`` for ``A0 + p A1``
+        (1/s, and 1/s per parameter unit).
+    p_values : array_like of float
+        Parameter values (the caller's unit), at least two distinct; sorted and deduplicated.
+    n_rigid : int, optional
+        Eigenvalues at the origin to drop at every parameter.
+    max_step_deg : float, optional
+        When set, intervals are bisected until no branch moves more than this angle
+        (degrees, as seen from the origin) per step.
+    max_points : int, optional
+        Budget of parameter values for the bisection.
+
+    Returns
+    -------
+    ParameterLocus
+        Parameters and branch-ordered eigenvalues (1/s).
+
+    Raises
+    ------
+    ValueError
+        If ``n_rigid`` is negative, fewer than two distinct parameters are given, or an
+        affine pair's matrices are not equal square matrices.
+    TypeError
+        If ``A_of_p`` is neither a callable nor a pair.
     """
     if n_rigid < 0:
         raise ValueError(f"n_rigid must be >= 0, got {n_rigid}")
@@ -245,12 +341,38 @@ def root_locus(L, gains=None, *, k_min: float | None = None, k_max: float | None
                max_gains: int = 5000) -> RootLocus:
     """Closed-loop poles of the SISO loop ``k·L`` (negative feedback) over gains k.
 
-    Start from ``gains``, or ``n_initial`` geometrically spaced gains in
-    ``[k_min, k_max]`` (both > 0), and bisect (geometrically) every step in
-    which some pole moves more than ``max_step_deg`` degrees as seen from the
-    origin or more than half-way to its nearest neighbour; ``max_step_deg=None``
-    keeps exactly the given gains. At most ``max_gains`` gains are used.
-    ``n_rigid`` closed-loop eigenvalues at the origin are dropped.
+    Every step in which some pole moves more than ``max_step_deg`` as seen from the
+    origin or more than half-way to its nearest neighbour is bisected geometrically.
+
+    Parameters
+    ----------
+    L : control.StateSpace or tuple of array_like
+        SISO loop transfer or its ``(A, B, C, D)`` (A in 1/s).
+    gains : array_like of float, optional
+        Starting gains (dimensionless); default ``n_initial`` geometrically spaced gains
+        in ``[k_min, k_max]``.
+    k_min, k_max : float, optional
+        Gain range (dimensionless, ``0 < k_min < k_max``), needed without ``gains``.
+    n_rigid : int, optional
+        Closed-loop eigenvalues at the origin to drop.
+    max_step_deg : float or None, optional
+        Largest pole move per step (degrees, seen from the origin); None keeps exactly
+        the starting gains.
+    n_initial : int, optional
+        Number of starting gains in ``[k_min, k_max]``.
+    max_gains : int, optional
+        Most gains used.
+
+    Returns
+    -------
+    RootLocus
+        Gains and branch-ordered closed-loop poles (1/s).
+
+    Raises
+    ------
+    ValueError
+        If neither ``gains`` nor a valid ``[k_min, k_max]`` is given, ``n_rigid`` is
+        negative, or the loop is ill-posed (``1 + k D = 0``) at a traced gain.
     """
     A, B, C, D = siso_abcd(L, "root_locus")
     if gains is None:
@@ -282,13 +404,37 @@ def imaginary_axis_crossings(A_of_p, p_lo: float, p_hi: float, *, n_rigid: int =
                              n_grid: int = 200, rtol: float = 1e-9) -> list[AxisCrossing]:
     """Parameters in ``[p_lo, p_hi]`` where the spectral abscissa of ``A(p)`` crosses zero.
 
-    The abscissa (largest real part, ``n_rigid`` eigenvalues at the origin
-    discounted) is scanned on ``n_grid`` points, geometric when
-    ``0 < p_lo`` and ``p_hi / p_lo >= 10``, and each sign change is refined by
-    Brent's method to ``rtol`` relative in p. Each crossing gives the frequency
-    of the critical eigenvalue and whether increasing p stabilises or
-    destabilises. Two crossings within one grid step are missed, and so are
-    sign changes of rounding size (undamped modes sitting on the axis).
+    The abscissa (largest real part, rigid eigenvalues discounted) is scanned on a
+    grid and each sign change is refined by Brent's method. Two crossings within
+    one grid step are missed, and so are sign changes of rounding size (undamped
+    modes sitting on the axis).
+
+    Parameters
+    ----------
+    A_of_p : callable or tuple of numpy.ndarray
+        A callable p -> A (1/s), or an affine pair ``(A0, A1)`` for ``A0 + p A1``
+        (1/s, and 1/s per parameter unit).
+    p_lo, p_hi : float
+        Parameter range (the caller's unit), ``p_lo < p_hi``.
+    n_rigid : int, optional
+        Eigenvalues at the origin to discount.
+    n_grid : int, optional
+        Scan points, geometric when ``0 < p_lo`` and ``p_hi / p_lo >= 10``, else linear.
+    rtol : float, optional
+        Relative tolerance in p of the refined crossings (dimensionless).
+
+    Returns
+    -------
+    list of AxisCrossing
+        Each crossing's parameter, the frequency (rad/s) of the critical eigenvalue and
+        whether increasing p stabilises or destabilises, by increasing parameter.
+
+    Raises
+    ------
+    ValueError
+        If ``p_lo >= p_hi`` or an affine pair's matrices are not equal square matrices.
+    TypeError
+        If ``A_of_p`` is neither a callable nor a pair.
     """
     if not p_lo < p_hi:
         raise ValueError(f"need p_lo < p_hi, got {p_lo}, {p_hi}")
@@ -316,7 +462,21 @@ def gain_crossings(L, k_lo: float, k_hi: float, *, n_rigid: int = 0,
                    **kwargs) -> list[AxisCrossing]:
     """Loop gains k in ``[k_lo, k_hi]`` where the closed loop of ``k·L`` gains or loses stability.
 
-    Keyword arguments go to :func:`imaginary_axis_crossings`.
+    Parameters
+    ----------
+    L : control.StateSpace or tuple of array_like
+        SISO loop transfer or its ``(A, B, C, D)`` (A in 1/s).
+    k_lo, k_hi : float
+        Gain range (dimensionless), ``k_lo < k_hi``.
+    n_rigid : int, optional
+        Closed-loop eigenvalues at the origin to discount.
+    **kwargs
+        ``n_grid`` and ``rtol`` of :func:`imaginary_axis_crossings`.
+
+    Returns
+    -------
+    list of AxisCrossing
+        As :func:`imaginary_axis_crossings`, the parameter being the gain k.
     """
     A, B, C, D = siso_abcd(L, "gain_crossings")
     return imaginary_axis_crossings(lambda k: closed_loop_matrix(A, B, C, D, k), k_lo, k_hi,

@@ -24,7 +24,26 @@ class RigidModeError(ValueError):
 
 
 def abcd(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Return ``(A, B, C, D)`` as 2-D float arrays for a StateSpace or a 4-tuple."""
+    """Return ``(A, B, C, D)`` as 2-D float arrays for a StateSpace or a 4-tuple.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        The system, or its matrices ``(A, B, C, D)`` (A in 1/s; B, C, D in the
+        units of the system's inputs and outputs).
+
+    Returns
+    -------
+    A, B, C, D : numpy.ndarray
+        The matrices as 2-D float arrays, shapes (n, n), (n, m), (p, n), (p, m).
+
+    Raises
+    ------
+    TypeError
+        If ``sys`` is neither a ``control.StateSpace`` nor a 4-tuple or 4-list.
+    ValueError
+        If ``A`` is not square or the shapes of B, C and D do not match it.
+    """
     if control is not None and isinstance(sys, control.StateSpace):
         mats = (sys.A, sys.B, sys.C, sys.D)
     elif isinstance(sys, tuple | list) and len(sys) == 4:
@@ -49,6 +68,16 @@ def rigid_tolerance(A: np.ndarray) -> float:
 
     A defective double zero of a matrix with norm ``a`` splits by about
     ``sqrt(eps * a)``; the tolerance is a hundred times that.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Square state matrix (1/s).
+
+    Returns
+    -------
+    float
+        The tolerance (rad/s), ``100 sqrt(eps max(1, ||A||_1))``.
     """
     scale = max(1.0, float(np.linalg.norm(A, 1)))
     return 100.0 * np.sqrt(np.finfo(float).eps * scale)
@@ -58,8 +87,29 @@ def flexible_eigenvalues(eigs: np.ndarray, n_rigid: int, A: np.ndarray | None = 
                          tol: float | None = None) -> np.ndarray:
     """Drop the ``n_rigid`` eigenvalues nearest the origin and return the rest.
 
-    Raises :class:`RigidModeError` when a dropped eigenvalue is farther from the
-    origin than ``tol`` (default :func:`rigid_tolerance` of ``A``, else 1e-5).
+    Parameters
+    ----------
+    eigs : array_like of complex
+        Eigenvalues (1/s).
+    n_rigid : int
+        Number of eigenvalues declared rigid (at the origin); 0 or less keeps all.
+    A : numpy.ndarray, optional
+        State matrix (1/s) whose :func:`rigid_tolerance` is the default ``tol``.
+    tol : float, optional
+        Largest modulus (rad/s) a dropped eigenvalue may have; default
+        :func:`rigid_tolerance` of ``A``, else 1e-5.
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        The remaining eigenvalues (1/s), in their original order.
+
+    Raises
+    ------
+    ValueError
+        If ``n_rigid`` exceeds the number of eigenvalues.
+    RigidModeError
+        If a dropped eigenvalue is farther from the origin than ``tol``.
     """
     eigs = np.asarray(eigs, dtype=complex)
     if n_rigid <= 0:
@@ -78,7 +128,20 @@ def flexible_eigenvalues(eigs: np.ndarray, n_rigid: int, A: np.ndarray | None = 
 
 
 def spectral_abscissa(A: np.ndarray, n_rigid: int = 0) -> float:
-    """Largest real part of the eigenvalues of ``A`` after discounting rigid modes (1/s)."""
+    """Largest real part of the eigenvalues of ``A`` after discounting rigid modes (1/s).
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Square state matrix (1/s).
+    n_rigid : int, optional
+        Eigenvalues at the origin to discount, as :func:`flexible_eigenvalues`.
+
+    Returns
+    -------
+    float
+        The spectral abscissa (1/s); ``-inf`` when no eigenvalue is left.
+    """
     lam = flexible_eigenvalues(np.linalg.eigvals(A), n_rigid, A)
     return float(np.max(lam.real)) if lam.size else -np.inf
 

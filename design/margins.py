@@ -69,8 +69,18 @@ def _db(ratio: float) -> float:
 class Crossing:
     """One gain crossover (``kind="gain"``, |L| = 1) or phase crossover (``kind="phase"``).
 
-    ``magnitude`` is |L(jω)| and ``phase_deg`` is ∠L(jω) in [-180°, 180°). The
-    margin properties that do not apply to the kind are NaN.
+    The margin properties that do not apply to the kind are NaN.
+
+    Attributes
+    ----------
+    kind : str
+        ``"gain"`` or ``"phase"``.
+    freq_rad_s : float
+        Crossing frequency (rad/s); 0 or inf for the real-axis ends of the Nyquist curve.
+    magnitude : float
+        ``|L(jω)|`` (ratio, dimensionless).
+    phase_deg : float
+        ``∠L(jω)`` in [-180°, 180°) (degrees).
     """
 
     kind: str
@@ -80,6 +90,7 @@ class Crossing:
 
     @property
     def freq_hz(self) -> float:
+        """Crossing frequency (Hz)."""
         return _hz(self.freq_rad_s)
 
     @property
@@ -105,29 +116,56 @@ class Crossing:
 
     @property
     def gain_margin_db(self) -> float:
+        """:attr:`gain_margin` in dB (phase crossovers only)."""
         return _db(self.gain_margin) if self.kind == "phase" else math.nan
 
     def to_dict(self) -> dict:
+        """JSON-friendly row: ``kind`` and every column of :meth:`LoopMargins.table` as floats.
+
+        Returns
+        -------
+        dict
+            ``{"kind": str, "freq_rad_s": rad/s, "freq_hz": Hz, "magnitude": ratio,
+            "phase_deg": deg, "phase_margin_deg": deg, "delay_margin_s": s,
+            "gain_margin": ratio, "gain_margin_db": dB}``.
+        """
         return {"kind": self.kind} | {name: float(getattr(self, name))
                                       for name in _CROSSING_COLUMNS[1:]}
 
 
 @dataclass(frozen=True)
 class Peak:
-    """Peak ``value`` of a closed-loop gain (absolute ratio) at ``freq_rad_s``."""
+    """Peak ``value`` of a closed-loop gain (absolute ratio) at ``freq_rad_s``.
+
+    Attributes
+    ----------
+    value : float
+        Peak gain (absolute ratio, dimensionless).
+    freq_rad_s : float
+        Frequency of the peak (rad/s).
+    """
 
     value: float
     freq_rad_s: float
 
     @property
     def freq_hz(self) -> float:
+        """Frequency of the peak (Hz)."""
         return _hz(self.freq_rad_s)
 
     @property
     def value_db(self) -> float:
+        """Peak gain (dB)."""
         return _db(self.value)
 
     def to_dict(self) -> dict:
+        """JSON-friendly summary.
+
+        Returns
+        -------
+        dict
+            ``{"value": ratio, "value_db": dB, "freq_rad_s": rad/s, "freq_hz": Hz}``.
+        """
         return {"value": float(self.value), "value_db": self.value_db,
                 "freq_rad_s": float(self.freq_rad_s), "freq_hz": self.freq_hz}
 
@@ -137,10 +175,21 @@ class DiskMargin:
     """SISO disk margin ``alpha = 1/max_ω |S + (σ - 1)/2|`` for skew σ.
 
     The loop stays stable for every multiplicative perturbation
-    ``(1 + (1-σ)/2 δ)/(1 - (1+σ)/2 δ)`` with |δ| < alpha. The gain margin
-    interval ``[gain_margin_lower, gain_margin_upper]`` (ratios) and the phase
-    margin (degrees) are where that disk meets the real axis and the unit circle.
-    An unstable closed loop has alpha = 0.
+    ``(1 + (1-σ)/2 δ)/(1 - (1+σ)/2 δ)`` with |δ| < alpha. The gain and phase
+    margins are where that disk meets the real axis and the unit circle.
+
+    Attributes
+    ----------
+    alpha : float
+        Disk size (dimensionless); 0 for an unstable closed loop.
+    skew : float
+        Skew σ (dimensionless; 0 balanced, 1 S-based, -1 T-based).
+    freq_rad_s : float
+        Frequency of the peak of ``|S + (σ - 1)/2|`` (rad/s).
+    gain_margin_lower, gain_margin_upper : float
+        Gain margin interval (ratios, dimensionless); the upper end may be inf.
+    phase_margin_deg : float
+        Disk phase margin (degrees).
     """
 
     alpha: float
@@ -152,7 +201,22 @@ class DiskMargin:
 
     @classmethod
     def from_alpha(cls, alpha: float, skew: float, freq_rad_s: float) -> DiskMargin:
-        """Gain and phase margins of the disk of size ``alpha`` and skew ``skew``."""
+        """Gain and phase margins of the disk of size ``alpha`` and skew ``skew``.
+
+        Parameters
+        ----------
+        alpha : float
+            Disk size (dimensionless).
+        skew : float
+            Skew σ (dimensionless).
+        freq_rad_s : float
+            Frequency of the disk-margin peak (rad/s).
+
+        Returns
+        -------
+        DiskMargin
+            The margin with its gain interval (ratios) and phase margin (degrees).
+        """
         lower = (1 - alpha * (1 - skew) / 2) / (1 + alpha * (1 + skew) / 2)
         upper_den = 1 - alpha * (1 + skew) / 2
         upper = (1 + alpha * (1 - skew) / 2) / upper_den if upper_den > 0 else math.inf
@@ -162,6 +226,7 @@ class DiskMargin:
 
     @property
     def freq_hz(self) -> float:
+        """Frequency of the disk-margin peak (Hz)."""
         return _hz(self.freq_rad_s)
 
     @property
@@ -170,6 +235,15 @@ class DiskMargin:
         return _db(self.gain_margin_lower), _db(self.gain_margin_upper)
 
     def to_dict(self) -> dict:
+        """JSON-friendly summary: the fields, ``freq_hz`` (Hz) and the gain interval in dB.
+
+        Returns
+        -------
+        dict
+            Keys ``alpha``, ``skew``, ``freq_rad_s`` (rad/s), ``freq_hz`` (Hz),
+            ``gain_margin_lower``/``_upper`` (ratios), ``gain_margin_lower_db``/``_upper_db``
+            (dB) and ``phase_margin_deg`` (degrees).
+        """
         lo_db, hi_db = self.gain_margin_db
         return {"alpha": self.alpha, "skew": self.skew, "freq_rad_s": self.freq_rad_s,
                 "freq_hz": self.freq_hz, "gain_margin_lower": self.gain_margin_lower,
@@ -181,13 +255,23 @@ class DiskMargin:
 class LoopMargins:
     """Margins of one SISO loop; see :func:`loop_margins`.
 
-    ``gain_margin`` is the smallest gain factor above 1 that destabilises the
-    loop (inf if none), ``lower_gain_margin`` the largest factor below 1 (0 if
-    none); ``phase_margin_deg`` is the crossover phase margin of smallest
-    magnitude (inf if |L| never crosses 1); ``delay_margin_s`` the smallest
-    destabilising loop delay (inf without gain crossover). ``stable`` and
-    ``closed_loop_abscissa`` (1/s, rigid modes discounted) come from the
-    closed-loop eigenvalues. All infinite values are float('inf').
+    All infinite values are float('inf').
+
+    Attributes
+    ----------
+    stable : bool
+        Whether the closed-loop eigenvalues (rigid modes discounted) are all in the open
+        left half-plane.
+    closed_loop_abscissa : float
+        Largest real part of those eigenvalues (1/s).
+    crossings : tuple of Crossing
+        Every gain and phase crossover, sorted by frequency (rad/s).
+    ms, mt : Peak
+        Peaks of ``|S|`` and ``|T|`` (ratios) and their frequencies (rad/s).
+    disk : DiskMargin
+        Disk margin for the requested skew.
+    n_grid : int
+        Number of grid frequencies scanned.
     """
 
     stable: bool
@@ -200,46 +284,68 @@ class LoopMargins:
 
     @property
     def gain_crossings(self) -> tuple[Crossing, ...]:
+        """The gain crossovers (|L| = 1), by frequency."""
         return tuple(c for c in self.crossings if c.kind == "gain")
 
     @property
     def phase_crossings(self) -> tuple[Crossing, ...]:
+        """The phase crossovers (∠L = -180°), by frequency."""
         return tuple(c for c in self.crossings if c.kind == "phase")
 
     @property
     def gain_margin(self) -> float:
+        """Smallest gain factor above 1 that destabilises the loop (ratio; inf if none)."""
         return min((c.gain_margin for c in self.phase_crossings if c.gain_margin > 1),
                    default=math.inf)
 
     @property
     def gain_margin_db(self) -> float:
+        """:attr:`gain_margin` in dB."""
         return _db(self.gain_margin)
 
     @property
     def lower_gain_margin(self) -> float:
+        """Largest destabilising gain factor below 1 (ratio; 0 if none)."""
         return max((c.gain_margin for c in self.phase_crossings if c.gain_margin < 1),
                    default=0.0)
 
     @property
     def lower_gain_margin_db(self) -> float:
+        """:attr:`lower_gain_margin` in dB (-inf if none)."""
         return _db(self.lower_gain_margin)
 
     @property
     def phase_margin_deg(self) -> float:
+        """Crossover phase margin of smallest magnitude (degrees; inf if |L| never crosses 1)."""
         return min((c.phase_margin_deg for c in self.gain_crossings), key=abs, default=math.inf)
 
     @property
     def delay_margin_s(self) -> float:
+        """Smallest destabilising loop delay (s; inf without gain crossover, 0 if unstable)."""
         if not self.stable:
             return 0.0
         return min((c.delay_margin_s for c in self.gain_crossings), default=math.inf)
 
     def table(self) -> pd.DataFrame:
-        """All crossings sorted by frequency, one row each (columns of Crossing.to_dict)."""
+        """All crossings sorted by frequency, one row each (columns of Crossing.to_dict).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per crossing; columns as :meth:`Crossing.to_dict` (rad/s, Hz, deg, s,
+            ratio, dB).
+        """
         return pd.DataFrame([c.to_dict() for c in self.crossings], columns=_CROSSING_COLUMNS)
 
     def to_dict(self) -> dict:
-        """JSON-friendly summary: Python floats/bools/lists only (inf stays float('inf'))."""
+        """JSON-friendly summary: Python floats/bools/lists only (inf stays float('inf')).
+
+        Returns
+        -------
+        dict
+            The fields and margin properties (ratios, dB, degrees, s, 1/s), with ``ms``,
+            ``mt``, ``disk`` and each crossing as their own ``to_dict``.
+        """
         return {"stable": bool(self.stable),
                 "closed_loop_abscissa": float(self.closed_loop_abscissa),
                 "gain_margin": self.gain_margin, "gain_margin_db": self.gain_margin_db,
@@ -416,20 +522,40 @@ def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
                  allow_unstable: bool = False, n_grid: int = 2000) -> LoopMargins:
     """All crossings, delay margin, Ms, Mt and disk margin of the SISO loop ``L``.
 
-    Parameters
-    ----------
-    L : control.StateSpace or (A, B, C, D), SISO loop transfer (negative feedback).
-    omega : frequency grid (rad/s) to scan instead of the default
-        :meth:`SisoResponse.default_grid` (``n_grid`` log points plus points around
-        every lightly damped open-loop pole, zero and closed-loop pole).
-    n_rigid : closed-loop eigenvalues at the origin to discount (free-floating plants).
-    skew : disk-margin skew σ (0: balanced, 1: S-based, -1: T-based).
-    allow_unstable : return the margins of an unstable loop (``stable=False``)
-        instead of raising :class:`UnstableLoopError`.
-
     Crossings are found as sign changes on the grid and refined; two crossings
     closer than one grid step would be missed, which the clustered grid prevents
     around lightly damped roots.
+
+    Parameters
+    ----------
+    L : control.StateSpace or tuple of array_like
+        SISO loop transfer (negative feedback), or its ``(A, B, C, D)`` (A in 1/s).
+    omega : array_like of float, optional
+        Frequency grid (rad/s) to scan instead of the default
+        :meth:`SisoResponse.default_grid` (``n_grid`` log points plus points around
+        every lightly damped open-loop pole, zero and closed-loop pole); values <= 0
+        are dropped.
+    n_rigid : int, optional
+        Closed-loop eigenvalues at the origin to discount (free-floating plants).
+    skew : float, optional
+        Disk-margin skew σ (dimensionless; 0: balanced, 1: S-based, -1: T-based).
+    allow_unstable : bool, optional
+        Return the margins of an unstable loop (``stable=False``, disk ``alpha = 0``)
+        instead of raising :class:`UnstableLoopError`.
+    n_grid : int, optional
+        Logarithmic points of the default grid (ignored when ``omega`` is given).
+
+    Returns
+    -------
+    LoopMargins
+        Crossings (rad/s, ratios, degrees), delay margin (s), Ms, Mt and disk margin.
+
+    Raises
+    ------
+    ValueError
+        If ``n_rigid`` is negative, or ``L`` is not SISO.
+    UnstableLoopError
+        If the closed loop is not asymptotically stable and ``allow_unstable`` is False.
     """
     if n_rigid < 0:
         raise ValueError(f"n_rigid must be >= 0, got {n_rigid}")
@@ -469,9 +595,27 @@ def loop_at_a_time_margins(L, omega=None, **kwargs) -> dict[str, LoopMargins]:
     """Margins of each channel of a square MIMO loop, broken one at a time.
 
     For channel i the loop transfer is the one seen at input i with every other
-    channel closed by unity negative feedback. Keys are the input names of a
-    control.StateSpace (``u[i]`` for a tuple). Keyword arguments go to
-    :func:`loop_margins`.
+    channel closed by unity negative feedback.
+
+    Parameters
+    ----------
+    L : control.StateSpace or tuple of array_like
+        Square MIMO loop transfer (negative feedback), or its ``(A, B, C, D)`` (A in 1/s).
+    omega : array_like of float, optional
+        Frequency grid (rad/s), as :func:`loop_margins`.
+    **kwargs
+        Further keyword arguments of :func:`loop_margins`.
+
+    Returns
+    -------
+    dict of str to LoopMargins
+        Margins per channel, keyed by the input names of a control.StateSpace
+        (``u[i]`` for a tuple).
+
+    Raises
+    ------
+    ValueError
+        If the loop is not square.
     """
     A, B, C, D = abcd(L)
     n_out, n_in = D.shape

@@ -57,7 +57,15 @@ _DESCENT_BATCH = 6
 
 @dataclass(frozen=True, eq=False)
 class StiffnessFamily:
-    """``A(p) = A0 + p A1 + sqrt(p) A_half`` (1/s) with ``n_rigid`` eigenvalues at the origin."""
+    """``A(p) = A0 + p A1 + sqrt(p) A_half`` (1/s) with ``n_rigid`` eigenvalues at the origin.
+
+    Attributes
+    ----------
+    A0, A1, A_half : numpy.ndarray
+        Square matrices of equal shape (1/s; ``p`` is dimensionless).
+    n_rigid : int
+        Eigenvalues at the origin for every ``p``.
+    """
 
     A0: np.ndarray
     A1: np.ndarray
@@ -65,13 +73,40 @@ class StiffnessFamily:
     n_rigid: int = 0
 
     def matrix(self, p: float) -> np.ndarray:
-        """Closed-loop state matrix at stiffness factor ``p >= 0``."""
+        """Closed-loop state matrix at stiffness factor ``p >= 0``.
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless; 1 is the reference interface).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``A(p)`` (1/s).
+
+        Raises
+        ------
+        ValueError
+            If ``p < 0``.
+        """
         if p < 0:
             raise ValueError(f"the stiffness factor must be >= 0, got {p}")
         return self.A0 + p * self.A1 + math.sqrt(p) * self.A_half
 
     def abscissa(self, p: float) -> float:
-        """Largest real part of the flexible eigenvalues at ``p`` (1/s)."""
+        """Largest real part of the flexible eigenvalues at ``p`` (1/s).
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless), as :meth:`matrix`.
+
+        Returns
+        -------
+        float
+            The spectral abscissa (1/s), ``n_rigid`` eigenvalues at the origin discounted.
+        """
         return spectral_abscissa(self.matrix(p), self.n_rigid)
 
     def deflated(self, p_ref: float = 1.0) -> StiffnessFamily:
@@ -79,8 +114,23 @@ class StiffnessFamily:
 
         The subspace is found at ``p_ref`` (ordered real Schur form of the
         balanced matrix, :func:`design.certificates.flexible_schur`) and checked
-        to be invariant under ``A0``, ``A1`` and ``A_half`` separately. The
-        result has ``n_rigid = 0`` and the same flexible eigenvalues for every p.
+        to be invariant under ``A0``, ``A1`` and ``A_half`` separately.
+
+        Parameters
+        ----------
+        p_ref : float, optional
+            Stiffness factor (dimensionless) at which the subspace is computed.
+
+        Returns
+        -------
+        StiffnessFamily
+            The restricted family (1/s), ``n_rigid = 0``, with the same flexible
+            eigenvalues for every p; ``self`` when ``n_rigid`` is already 0.
+
+        Raises
+        ------
+        ValueError
+            If the subspace leaks more than 1e-8 relative under one of the matrices.
         """
         if self.n_rigid == 0:
             return self
@@ -100,7 +150,23 @@ class StiffnessFamily:
         return StiffnessFamily(*parts, n_rigid=0)
 
     def shifted(self, alpha: float) -> StiffnessFamily:
-        """``A(p) + alpha I``: its stability means decay rate ``alpha`` (1/s) for ``A(p)``."""
+        """``A(p) + alpha I``: its stability means decay rate ``alpha`` (1/s) for ``A(p)``.
+
+        Parameters
+        ----------
+        alpha : float
+            Decay rate (1/s).
+
+        Returns
+        -------
+        StiffnessFamily
+            The shifted family (1/s).
+
+        Raises
+        ------
+        ValueError
+            If the family still has rigid eigenvalues (deflate it first).
+        """
         if self.n_rigid:
             raise ValueError("shift a deflated family (n_rigid = 0); rigid eigenvalues would move")
         return replace(self, A0=self.A0 + alpha * np.eye(self.A0.shape[0]))
@@ -111,13 +177,31 @@ class CallableFamily:
     """A closed-loop family ``matrix(p)`` that is not affine in p (e.g. a filter retuned with p).
 
     Works with :func:`neutral_stiffness` (without ``decay``) and :func:`sweep_and_bisect`.
+
+    Attributes
+    ----------
+    matrix : callable
+        Stiffness factor p (dimensionless) -> closed-loop state matrix (1/s).
+    n_rigid : int
+        Eigenvalues at the origin for every ``p``.
     """
 
     matrix: Callable[[float], np.ndarray]
     n_rigid: int = 0
 
     def abscissa(self, p: float) -> float:
-        """Largest real part of the flexible eigenvalues at ``p`` (1/s)."""
+        """Largest real part of the flexible eigenvalues at ``p`` (1/s).
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless).
+
+        Returns
+        -------
+        float
+            The spectral abscissa (1/s), ``n_rigid`` eigenvalues at the origin discounted.
+        """
         return spectral_abscissa(self.matrix(p), self.n_rigid)
 
 
@@ -125,11 +209,31 @@ def family_from_model(model, term: str, matrix_of: Callable[[object], np.ndarray
                       n_rigid: int) -> StiffnessFamily:
     """Stiffness family of connection ``term`` of a second-order model.
 
-    ``model`` has ``scaled(term, factor, damping_factor)`` (see
-    :class:`plants.second_order.SecondOrderModel`) and ``matrix_of(model)``
-    returns the closed-loop state matrix. The closed loop is affine in the
-    plant's state matrix, which is affine in the stiffness and damping, so
-    three evaluations give the family exactly; a fourth checks it.
+    The closed loop is affine in the plant's state matrix, which is affine in the
+    stiffness and damping, so three evaluations give the family exactly; a fourth
+    (at p = 4) checks it.
+
+    Parameters
+    ----------
+    model : object
+        Second-order model with ``scaled(term, factor, damping_factor)`` (see
+        :class:`plants.second_order.SecondOrderModel`); the factors are dimensionless.
+    term : str
+        Name of the connection (spring-damper) whose stiffness is scaled.
+    matrix_of : callable
+        Model -> closed-loop state matrix (1/s).
+    n_rigid : int
+        Closed-loop eigenvalues at the origin.
+
+    Returns
+    -------
+    StiffnessFamily
+        ``A(p)`` (1/s) for the stiffness factor p (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If the closed loop is not affine in the stiffness of ``term``.
     """
     A0 = matrix_of(model.scaled(term, 0.0, 0.0))
     family = StiffnessFamily(A0, matrix_of(model.scaled(term, 1.0, 0.0)) - A0,
@@ -144,13 +248,25 @@ def family_from_model(model, term: str, matrix_of: Callable[[object], np.ndarray
 class NeutralStiffness:
     """Neutral-stability stiffness factor from the imaginary-axis crossings.
 
-    ``factor`` is the smallest p in ``[p_lo, p_hi]`` above which the loop is
-    stable (``p_lo`` when it is stable over the whole range, inf when unstable
-    at ``p_hi``); ``crossing_hz`` the frequency of the eigenvalue crossing there
-    (Hz); ``crossings`` the crossings found and ``unstable`` the parameter
-    intervals with an unstable loop (every crossing of the range when
-    ``complete``, else only the topmost one and no intervals); ``evaluations``
-    the eigenvalue problems solved; ``seconds`` wall time.
+    Attributes
+    ----------
+    factor : float
+        Smallest stiffness factor p (dimensionless) in ``[p_lo, p_hi]`` above which the
+        loop is stable (``p_lo`` when it is stable over the whole range, inf when
+        unstable at ``p_hi``).
+    crossings : tuple of AxisCrossing
+        The crossings found (p dimensionless, frequency rad/s): every crossing of the
+        range when ``complete``, else only the topmost one.
+    unstable : tuple of (float, float)
+        Stiffness-factor intervals with an unstable loop (none when not ``complete``).
+    p_range : (float, float)
+        ``(p_lo, p_hi)`` examined (dimensionless).
+    evaluations : int
+        Eigenvalue problems solved.
+    seconds : float
+        Wall time (s).
+    complete : bool
+        Whether the whole range was scanned.
     """
 
     factor: float
@@ -163,14 +279,24 @@ class NeutralStiffness:
 
     @property
     def crossing_hz(self) -> float:
+        """Frequency (Hz) of the eigenvalue crossing at :attr:`factor` (NaN if none)."""
         top = [c for c in self.crossings if c.parameter == self.factor]
         return top[0].freq_hz if top else math.nan
 
     @property
     def required(self) -> bool:
+        """Whether the loop needs more than ``p_lo`` to be stable."""
         return self.factor > self.p_range[0]
 
     def to_dict(self) -> dict:
+        """JSON-friendly summary (the fields except ``complete``, and ``crossing_hz``, Hz).
+
+        Returns
+        -------
+        dict
+            ``factor``, ``crossing_hz`` (Hz), ``crossings`` (each its ``to_dict``),
+            ``unstable``, ``p_range``, ``evaluations`` and ``seconds`` (s).
+        """
         return {"factor": self.factor, "crossing_hz": self.crossing_hz,
                 "crossings": [c.to_dict() for c in self.crossings],
                 "unstable": [list(i) for i in self.unstable], "p_range": list(self.p_range),
@@ -259,14 +385,36 @@ def neutral_stiffness(family: StiffnessFamily | CallableFamily, p_lo: float, p_h
                       complete: bool = True) -> NeutralStiffness:
     """Neutral-stability (or decay-rate ``decay``, 1/s) stiffness factor in ``[p_lo, p_hi]``.
 
-    The spectral abscissa is sampled on ``n_grid`` geometric points (batched
-    eigenvalue problems of the deflated family) and every sign change is
-    solved directly by :func:`_axis_crossing` (Newton on the critical
-    eigenvalue, to 1e-13 relative). With ``complete=False`` the grid is walked
-    down from ``p_hi`` in batches and the walk stops at the first unstable
-    point: only the topmost crossing, which decides ``factor``, is solved.
-    Islands of instability narrower than one grid step can be missed either
-    way. ``decay`` needs a :class:`StiffnessFamily` (it is deflated and shifted).
+    The spectral abscissa is sampled on a geometric grid (batched eigenvalue
+    problems of the deflated family) and every sign change is solved directly by
+    :func:`_axis_crossing` (Newton on the critical eigenvalue, to 1e-13 relative).
+    Islands of instability narrower than one grid step can be missed.
+
+    Parameters
+    ----------
+    family : StiffnessFamily or CallableFamily
+        Closed-loop state matrix (1/s) against the stiffness factor (dimensionless).
+    p_lo, p_hi : float
+        Stiffness-factor range (dimensionless), ``0 < p_lo < p_hi``.
+    n_grid : int, optional
+        Geometric grid points.
+    decay : float, optional
+        Required decay rate (1/s); needs a :class:`StiffnessFamily` (it is deflated and
+        shifted).
+    complete : bool, optional
+        False walks the grid down from ``p_hi`` in batches and stops at the first
+        unstable point: only the topmost crossing, which decides ``factor``, is solved.
+
+    Returns
+    -------
+    NeutralStiffness
+        The factor (dimensionless), crossings (rad/s), unstable intervals and cost.
+
+    Raises
+    ------
+    ValueError
+        If ``decay`` is given with a :class:`CallableFamily`, or deflation fails
+        (:meth:`StiffnessFamily.deflated`).
     """
     start = time.perf_counter()
     ev = _Abscissa(family, decay)
@@ -309,10 +457,19 @@ def neutral_stiffness(family: StiffnessFamily | CallableFamily, p_lo: float, p_h
 class ThresholdResult:
     """Smallest parameter meeting ``metric(x) <= limit`` for every sampled larger x.
 
-    ``value`` is the upper end of the final bracket (meets the limit; inf when
-    even ``hi`` fails, ``lo`` when the whole range meets it); ``bracket`` the
-    final ``(fails, meets)`` pair; ``samples`` every ``(x, metric)`` evaluated,
-    sweep first; ``iterations`` the bisection steps.
+    Attributes
+    ----------
+    value : float
+        Upper end of the final bracket (meets the limit; inf when even ``hi`` fails,
+        ``lo`` when the whole range meets it), in the unit of x.
+    bracket : (float, float)
+        The final ``(fails, meets)`` pair (unit of x).
+    samples : tuple of (float, float)
+        Every ``(x, metric)`` evaluated, sweep first (units of x and of the metric).
+    iterations : int
+        Bisection steps.
+    seconds : float
+        Wall time (s).
     """
 
     value: float
@@ -323,9 +480,18 @@ class ThresholdResult:
 
     @property
     def evaluations(self) -> int:
+        """Number of metric evaluations."""
         return len(self.samples)
 
     def to_dict(self) -> dict:
+        """JSON-friendly summary: the fields and ``evaluations``.
+
+        Returns
+        -------
+        dict
+            ``value``, ``bracket``, ``samples`` (unit of x and of the metric),
+            ``iterations``, ``evaluations`` and ``seconds`` (s).
+        """
         return {"value": self.value, "bracket": list(self.bracket),
                 "samples": [list(s) for s in self.samples], "iterations": self.iterations,
                 "evaluations": self.evaluations, "seconds": self.seconds}
@@ -337,9 +503,26 @@ def sweep_and_bisect(metric: Callable[[float], float], limit: float, lo: float, 
 
     A point meets the requirement when ``metric(x) <= limit`` (NaN fails). The
     sweep finds the largest grid point that fails; geometric bisection between
-    it and the next grid point stops at a bracket ratio of ``1 + rtol``. The
-    metric is assumed to meet the limit everywhere above the last failure
-    (check the samples for monotonicity).
+    it and the next grid point narrows the bracket. The metric is assumed to meet
+    the limit everywhere above the last failure (check the samples for monotonicity).
+
+    Parameters
+    ----------
+    metric : callable
+        x -> scalar metric (e.g. spectral abscissa in 1/s, peak pointing error in rad).
+    limit : float
+        Largest acceptable metric value (the metric's unit).
+    lo, hi : float
+        Range of x (e.g. a dimensionless stiffness factor), ``0 < lo < hi``.
+    n_grid : int, optional
+        Geometric sweep points.
+    rtol : float, optional
+        Bisection stops at a bracket ratio of ``1 + rtol`` (dimensionless).
+
+    Returns
+    -------
+    ThresholdResult
+        The threshold (unit of x), its bracket and every sample.
     """
     start = time.perf_counter()
     samples = []

@@ -77,11 +77,25 @@ _METHODS = ("auto", "modal", "sequential")
 class TimeResponse:
     """Sampled response: ``t`` (N,) s; ``y`` (N, p); ``x`` (N, n) or None; ``u`` (N, m).
 
-    The ``*_names`` label the columns of ``y``, ``u`` and ``x``; ``method``
-    records the propagation used ("modal", "split" or "sequential");
-    ``error_bound`` is the modal path's bound on ``max|Δy|`` (output units,
-    :func:`modal_error_bound`; NaN for the sequential path). Arrays compare by
-    identity (``eq=False``).
+    Arrays compare by identity (``eq=False``).
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Sample times (s), shape (N,).
+    y : numpy.ndarray
+        Outputs (output units, e.g. rad), shape (N, p).
+    x : numpy.ndarray or None
+        States (state units), shape (N, n); None unless states were requested.
+    u : numpy.ndarray
+        Inputs (input units, e.g. N or N*m), shape (N, m).
+    output_names, input_names, state_names : tuple of str
+        Labels of the columns of ``y``, ``u`` and ``x``.
+    method : str
+        Propagation used: "modal", "split" or "sequential".
+    error_bound : float
+        The modal path's bound on ``max|Δy|`` (output units, :func:`modal_error_bound`;
+        NaN for the sequential path).
     """
 
     t: np.ndarray
@@ -108,7 +122,18 @@ class TimeResponse:
 
 @dataclass(frozen=True, eq=False)
 class FohDiscretisation:
-    """Exact FOH step of length ``h`` (s): ``x+ = phi x + gamma0 u + gamma1 u+``."""
+    """Exact FOH step of length ``h`` (s): ``x+ = phi x + gamma0 u + gamma1 u+``.
+
+    Attributes
+    ----------
+    h : float
+        Step length (s).
+    phi : numpy.ndarray
+        State transition ``e^{A h}`` (dimensionless), shape (n, n).
+    gamma0, gamma1 : numpy.ndarray
+        Input matrices for the inputs at the start and the end of the step (state units
+        per input unit), shape (n, m).
+    """
 
     h: float
     phi: np.ndarray
@@ -119,7 +144,18 @@ class FohDiscretisation:
 def foh_discretise(sys, h: float) -> FohDiscretisation:
     """FOH matrices for step ``h`` >= 0 (s) from one Van Loan matrix exponential.
 
-    ``h = 0`` (an input jump) gives ``phi = I`` and zero ``gamma`` without an exponential.
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        Continuous model or its ``(A, B, C, D)`` (A in 1/s), as :func:`design.lti.abcd`.
+    h : float
+        Step length (s); ``h = 0`` (an input jump) gives ``phi = I`` and zero ``gamma``
+        without an exponential.
+
+    Returns
+    -------
+    FohDiscretisation
+        The step matrices.
     """
     A, B, _, _ = abcd(sys)
     n, m = B.shape
@@ -200,8 +236,7 @@ def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np
                       span: float, n_steps: int) -> float:
     """First-order estimate of ``max_t |Δy(t)|`` (output units) of the modal path.
 
-    ``zmax`` is the largest modulus each kept modal coordinate reached over the
-    run (``span`` seconds, ``n_steps`` steps). Eigenvalue λ_i (right vector
+    Eigenvalue λ_i (right vector
     v_i, left row w_i) contributes at most ``o_i = |C v_i| zmax_i`` to the
     outputs. The eigensolver (LAPACK ``geev``, which balances ``A`` by a
     diagonal similarity ``D``) moves λ_i by at most LAPACK's own bound
@@ -213,6 +248,26 @@ def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np
     recurrences add ``(n + n_steps) eps Σ o_i``. For a near-defective pair both
     ``κ_i`` and the coordinates are ``~1/|λ_1 - λ_2|``, so the estimate grows
     as ``cond(V)^2``, which ``cond(V)`` alone misses.
+
+    Parameters
+    ----------
+    basis : _ModalBasis
+        Kept eigenvalues λ_i (1/s), right vectors, left rows and condition number of ``A``.
+    A : numpy.ndarray
+        State matrix (1/s), shape (n, n).
+    C : numpy.ndarray
+        Output matrix (output units per state unit), shape (p, n).
+    zmax : numpy.ndarray
+        Largest modulus each kept modal coordinate reached over the run (state units).
+    span : float
+        Duration of the run (s).
+    n_steps : int
+        Number of steps of the run.
+
+    Returns
+    -------
+    float
+        The estimate (output units); inf when the eigenvector matrix is singular.
     """
     eps = np.finfo(float).eps
     if not np.isfinite(basis.cond):
@@ -422,12 +477,33 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
                  method: str = "auto") -> TimeResponse:
     """Exact response of a continuous LTI model to an input linear between samples.
 
-    ``sys``: ``control.StateSpace`` or ``(A, B, C, D)``. ``t`` (N,) s,
-    non-decreasing (a repeated time is an input jump). ``u`` (N, m), or (N,)
-    for one input. ``x0`` (n,), default zero. ``method``: "auto", "modal" or
-    "sequential" (module docstring); "modal" raises when the eigenvector matrix
-    is worse conditioned than :data:`MODAL_COND_LIMIT`. States are returned
-    only when ``return_states``.
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        Continuous-time model or its ``(A, B, C, D)`` (A in 1/s).
+    t : array_like of float
+        Sample times (s), shape (N,), non-decreasing (a repeated time is an input jump).
+    u : array_like of float
+        Inputs at the samples (input units, e.g. N or N*m), shape (N, m), or (N,) for one
+        input.
+    x0 : array_like of float, optional
+        Initial state (state units), shape (n,); default zero.
+    return_states : bool, optional
+        Keep the states in the result.
+    method : str, optional
+        "auto", "modal" or "sequential" (module docstring).
+
+    Returns
+    -------
+    TimeResponse
+        Outputs (output units), inputs and optionally states at ``t`` (s).
+
+    Raises
+    ------
+    ValueError
+        If ``method`` is unknown, the model is discrete-time, ``t``, ``u`` or ``x0`` have
+        the wrong shape or ``t`` decreases or is not finite, or ``method="modal"`` and the
+        eigenvector matrix is worse conditioned than :data:`MODAL_COND_LIMIT`.
     """
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
@@ -499,17 +575,35 @@ def _input_indices(sys, inputs: Sequence[int | str], m: int) -> list[int]:
 class ForceProfile(Protocol):
     """A piecewise-linear force (N) along a fixed unit direction, as a disturbance input.
 
-    ``start_s`` is when it begins (s, >= 0), ``force(t)`` its value at times
-    ``t`` (s), ``breakpoints()`` its knots (``t_s``, ``force_n``; both sides of
-    each jump) and ``direction`` the unit vector (x, y, z) it acts along.
+    Attributes
+    ----------
+    start_s : float
+        When the force begins (s, >= 0).
+    direction : tuple of float
+        Unit vector (x, y, z) it acts along (dimensionless).
     """
 
     start_s: float
     direction: tuple[float, float, float]
 
-    def force(self, t: np.ndarray) -> np.ndarray: ...
+    def force(self, t: np.ndarray) -> np.ndarray:
+        """The force at times ``t``.
 
-    def breakpoints(self): ...
+        Parameters
+        ----------
+        t : numpy.ndarray
+            Times (s).
+
+        Returns
+        -------
+        numpy.ndarray
+            Force magnitude along :attr:`direction` (N), the shape of ``t``.
+        """
+        ...
+
+    def breakpoints(self):
+        """Knots: a record of arrays ``t_s`` (s) and ``force_n`` (N), both sides of each jump."""
+        ...
 
 
 def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
@@ -518,11 +612,36 @@ def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
     """Exact response to a piecewise-linear force profile on ``t = 0, dt, ..., <= t_end`` (s).
 
     The force vector (N) along ``profile.direction`` drives the three input
-    channels ``inputs`` (indices or input names, in x, y, z order); other
-    inputs are zero. The profile knots (including both sides of each jump) are
-    inserted into the simulation grid, so the response at every sample is exact
-    wherever the knots fall; knots within ``1e-9 dt`` of a sample are moved
-    onto it. At a jump the returned sample is the value just after it.
+    channels ``inputs``; other inputs are zero. The profile knots (including both
+    sides of each jump) are inserted into the simulation grid, so the response at
+    every sample is exact wherever the knots fall; knots within ``1e-9 dt`` of a
+    sample are moved onto it. At a jump the returned sample is the value just after it.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        Continuous-time model, as :func:`simulate_foh`.
+    profile : ForceProfile
+        The force (N) and its direction.
+    t_end : float
+        Last sample time at most (s), >= 0.
+    dt : float
+        Sample spacing (s), > 0.
+    inputs : sequence of int or str
+        The three force input channels (indices or input names), in x, y, z order.
+    x0, return_states, method
+        As :func:`simulate_foh`.
+
+    Returns
+    -------
+    TimeResponse
+        The response on the sample grid ``0, dt, ...`` (s).
+
+    Raises
+    ------
+    ValueError
+        If ``dt <= 0``, ``t_end < 0`` or either is not finite, the profile starts
+        before t = 0, or ``inputs`` do not name 3 distinct input channels.
     """
     if not (dt > 0 and np.isfinite(dt) and t_end >= 0 and np.isfinite(t_end)):
         raise ValueError(f"need dt > 0 and t_end >= 0, got dt={dt}, t_end={t_end}")
