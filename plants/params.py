@@ -51,9 +51,18 @@ class ParamError(ValueError):
     """Bad input: a file, key or value breaks a rule; the message names file, key and range.
 
     Used for every input a user types or points at (parameter files, ``--set``,
-    study settings, ``--out``, study names): ``file`` names the file or the
-    option, ``key`` the entry or setting (or ``None``), ``allowed`` the allowed
-    form or range.
+    study settings, ``--out``, study names).
+
+    Parameters
+    ----------
+    file : str
+        The file or the option.
+    key : str or None
+        The entry or setting (dotted key), or ``None``.
+    problem : str
+        What is wrong, with the offending value and its unit.
+    allowed : str, optional
+        The allowed form or range (with units).
     """
 
     def __init__(self, file: str, key: str | None, problem: str, allowed: str | None = None):
@@ -65,7 +74,13 @@ class ParamError(ValueError):
         super().__init__(text)
 
     def to_json(self) -> dict:
-        """``{"error", "file", "key", "allowed"}``: the ``--json`` form of the error."""
+        """``{"error", "file", "key", "allowed"}``: the ``--json`` form of the error.
+
+        Returns
+        -------
+        dict
+            The full message and the ``file``, ``key`` and ``allowed`` attributes.
+        """
         return {"error": str(self), "file": self.file, "key": self.key,
                 "allowed": self.allowed}
 
@@ -84,7 +99,20 @@ _SHAPES = {"scalar": (), "vec2": (2,), "vec3": (3,), "inertia": (3,)}
 
 @dataclass(frozen=True)
 class Spec:
-    """What one parameter key must hold: dimension, shape, value rule and meaning."""
+    """What one parameter key must hold: dimension, shape, value rule and meaning.
+
+    Attributes
+    ----------
+    dimension : str
+        A key of :data:`arcsec.plants.units.SI_UNITS`; the value is stored in that SI unit.
+    shape : str
+        "scalar", "vec2", "vec3" or "inertia" (3 principal moments or a 3x3 tensor).
+    rule : str
+        Value rule on the SI value: "positive", "nonnegative", "any", "damping_ratio"
+        (0 to 1) or "angle" (-pi to pi rad).
+    description : str
+        Meaning of the key, for messages.
+    """
 
     dimension: str
     shape: str = "scalar"
@@ -92,6 +120,13 @@ class Spec:
     description: str = ""
 
     def allowed(self) -> str:
+        """The allowed form and range in words, for messages.
+
+        Returns
+        -------
+        str
+            E.g. ``"a number in kg-compatible units, each > 0"``.
+        """
         unit = DIMENSIONS[self.dimension] or "dimensionless"
         shape = {"scalar": "a number", "vec2": "2 numbers", "vec3": "3 numbers",
                  "inertia": "3 principal moments or a 3x3 symmetric tensor"}[self.shape]
@@ -100,7 +135,23 @@ class Spec:
 
 @dataclass(frozen=True)
 class Param:
-    """One validated parameter: SI value, SI unit, the text it came from and its source."""
+    """One validated parameter: SI value, SI unit, the text it came from and its source.
+
+    Attributes
+    ----------
+    key : str
+        Dotted key (``mass.m4``).
+    value : float or numpy.ndarray
+        The value in SI units (kg, kg*m^2, rad, N*m/rad, ...).
+    unit : str
+        The SI unit of ``value`` (:data:`arcsec.plants.units.SI_UNITS`).
+    source : str
+        Where the value comes from (table and seed line, or "assumed").
+    text : str
+        The value as written (``"195 kg"``).
+    note : str
+        Note, OCR correction or waived check reported beside the value.
+    """
 
     key: str
     value: float | np.ndarray
@@ -110,6 +161,14 @@ class Param:
     note: str = ""
 
     def to_json(self) -> dict:
+        """The ``--json`` form of the parameter.
+
+        Returns
+        -------
+        dict
+            ``{"value": SI value or nested list, "unit": SI unit, "source": str}`` and
+            ``"note"`` when there is one.
+        """
         value = self.value.tolist() if isinstance(self.value, np.ndarray) else self.value
         out = {"value": value, "unit": self.unit, "source": self.source}
         if self.note:
@@ -119,7 +178,21 @@ class Param:
 
 @dataclass(frozen=True)
 class ParamSet(Mapping):
-    """Validated parameters of one configuration; maps dotted keys to SI values."""
+    """Validated parameters of one configuration; maps dotted keys to SI values.
+
+    Attributes
+    ----------
+    path : str
+        The file read (or the origin of the values).
+    kind : str
+        ``meta.kind`` of the file, which selects the schema.
+    title : str
+        ``meta.title`` (the kind when absent).
+    params : dict of str to Param
+        The validated parameters by dotted key.
+    schema : dict of str to Spec
+        The schema of ``kind``.
+    """
 
     path: str
     kind: str
@@ -140,12 +213,35 @@ class ParamSet(Mapping):
         return len(self.params)
 
     def to_json(self) -> dict:
+        """The ``--json`` form of every parameter.
+
+        Returns
+        -------
+        dict
+            ``{dotted key: Param.to_json()}`` sorted by key (SI values and units).
+        """
         return {k: p.to_json() for k, p in sorted(self.params.items())}
 
     def with_overrides(self, overrides: Mapping[str, str], origin: str = "--set") -> ParamSet:
         """Return a copy with ``{key: "value unit"}`` overrides applied and validated.
 
-        A bare number without a unit is read in the unit the file used for that key.
+        Parameters
+        ----------
+        overrides : mapping of str to str
+            Dotted key -> quantity text (``"200 kg"``); a bare number without a unit is
+            read in the unit the file used for that key.
+        origin : str, optional
+            Name given as the file in errors and as the source of the new values.
+
+        Returns
+        -------
+        ParamSet
+            The copy, with the overridden values in SI units.
+
+        Raises
+        ------
+        ParamError
+            If a key is unknown, a value breaks its rule, or a cross-key relation fails.
         """
         params = dict(self.params)
         for key, text in overrides.items():
@@ -305,7 +401,21 @@ _RELATIONS: list[tuple[str, str, object]] = []
 
 
 def relation(kind: str, description: str):
-    """Register a cross-key check for parameter files of ``kind``."""
+    """Register a cross-key check for parameter files of ``kind``.
+
+    Parameters
+    ----------
+    kind : str
+        ``meta.kind`` of the files checked.
+    description : str
+        The relation in words, shown as the allowed range of a failure.
+
+    Returns
+    -------
+    callable
+        Decorator registering ``fn(values) -> (key, problem) or None``, where ``values``
+        maps dotted keys to SI values; it returns ``fn`` unchanged.
+    """
 
     def register(fn):
         _RELATIONS.append((kind, description, fn))
@@ -325,7 +435,26 @@ def _check_relations(file: str, kind: str, params: dict[str, Param]) -> None:
 
 
 def read_text_file(path: Path, allowed: str) -> str:
-    """The text of a UTF-8 file of at most :data:`MAX_FILE_BYTES`, or a ParamError naming it."""
+    """The text of a UTF-8 file of at most :data:`MAX_FILE_BYTES`, or a ParamError naming it.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file.
+    allowed : str
+        What the file should be, for the error's allowed form.
+
+    Returns
+    -------
+    str
+        The decoded text.
+
+    Raises
+    ------
+    ParamError
+        If the file is missing, not a regular file, too large, unreadable, binary or
+        not UTF-8.
+    """
     file = str(path)
     try:
         if not path.exists():
@@ -352,7 +481,27 @@ def read_text_file(path: Path, allowed: str) -> str:
 
 
 def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> ParamSet:
-    """Read and validate a parameter file against the schema of its ``meta.kind``."""
+    """Read and validate a parameter file against the schema of its ``meta.kind``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The TOML parameter file.
+    schemas : mapping of str to dict of str to Spec
+        Schema per kind: dotted key -> :class:`Spec`.
+
+    Returns
+    -------
+    ParamSet
+        The validated parameters, as SI values.
+
+    Raises
+    ------
+    ParamError
+        If the file cannot be read (:func:`read_text_file`) or is malformed TOML, the
+        kind is missing or unknown, a key is unknown or missing, or an entry or relation
+        breaks its rule.
+    """
     path = Path(path)
     file = str(path)
     try:

@@ -27,7 +27,20 @@ def _leveling(p: ParamSet, joint: str) -> SecondOrderModel:
 
 @dataclass(frozen=True)
 class PlantEntry:
-    """A registered plant: its default parameter file and builder."""
+    """A registered plant: its default parameter file and builder.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (``"iog"``, ``"leveling-torque"``, ...).
+    description : str
+        One line for listings.
+    params_file : pathlib.Path
+        The built-in parameter file.
+    builder : callable
+        :class:`ParamSet` (SI values) -> :class:`SecondOrderModel` (SI: kg, kg*m^2, N/m,
+        N*m/rad).
+    """
 
     name: str
     description: str
@@ -65,6 +78,17 @@ def replacing_params(path: str | Path):
 
     This is how ``arcsec run STUDY --params FILE`` runs a study on a user's file;
     the file is validated on entry.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The replacing parameter file; a :class:`ParamError` from :func:`load_params` is
+        raised on entry when it is invalid.
+
+    Yields
+    ------
+    str
+        The kind of the file.
     """
     kind = load_params(path, SCHEMAS).kind
     previous = _REPLACEMENTS.get(kind)
@@ -79,7 +103,13 @@ def replacing_params(path: str | Path):
 
 
 def replacement_files() -> dict[str, Path]:
-    """The parameter files currently replacing built-in ones, by kind."""
+    """The parameter files currently replacing built-in ones, by kind.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        Kind -> replacing file (a copy).
+    """
     return dict(_REPLACEMENTS)
 
 
@@ -92,7 +122,30 @@ def _default_file(entry: PlantEntry) -> Path:
 
 def plant_params(name: str, params_file: str | Path | None = None,
                  overrides: Mapping[str, str] | None = None) -> ParamSet:
-    """Load (and override) the parameters of a registered plant."""
+    """Load (and override) the parameters of a registered plant.
+
+    Parameters
+    ----------
+    name : str
+        Registered plant name (a key of :data:`PLANTS`).
+    params_file : str or pathlib.Path, optional
+        File to read instead of the plant's default (its built-in file or the
+        :func:`replacing_params` replacement of its kind).
+    overrides : mapping of str to str, optional
+        Dotted key -> quantity text, as :meth:`arcsec.plants.params.ParamSet.with_overrides`.
+
+    Returns
+    -------
+    ParamSet
+        The validated parameters (SI values).
+
+    Raises
+    ------
+    ParamError
+        If the file does not validate or its kind does not fit the plant.
+    KeyError
+        If ``name`` is not registered (from :func:`get_entry`).
+    """
     entry = get_entry(name)
     p = load_params(params_file or _default_file(entry), SCHEMAS)
     expected = load_params(entry.params_file, SCHEMAS).kind
@@ -104,7 +157,18 @@ def plant_params(name: str, params_file: str | Path | None = None,
 
 def build_plant(name: str, params_file: str | Path | None = None,
                 overrides: Mapping[str, str] | None = None) -> SecondOrderModel:
-    """Build a registered plant from its (or the given) parameter file with overrides."""
+    """Build a registered plant from its (or the given) parameter file with overrides.
+
+    Parameters
+    ----------
+    name, params_file, overrides
+        As :func:`plant_params`.
+
+    Returns
+    -------
+    SecondOrderModel
+        The plant's M, D, K model (SI: kg, kg*m^2, N*s/m, N/m, N*m/rad).
+    """
     return get_entry(name).builder(plant_params(name, params_file, overrides))
 
 
@@ -113,7 +177,25 @@ SHARED_PARAMS: dict[str, Path] = {"calibration": PARAMS_DIR / "calibration.toml"
 
 
 def shared_params(name: str, overrides: Mapping[str, str] | None = None) -> ParamSet:
-    """Load a shared parameter file (e.g. ``calibration``) with optional overrides."""
+    """Load a shared parameter file (e.g. ``calibration``) with optional overrides.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SHARED_PARAMS`.
+    overrides : mapping of str to str, optional
+        Dotted key -> quantity text, as :meth:`arcsec.plants.params.ParamSet.with_overrides`.
+
+    Returns
+    -------
+    ParamSet
+        The validated parameters (SI values), from the replacement of its kind if any.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not a shared parameter set.
+    """
     if name not in SHARED_PARAMS:
         raise KeyError(f"unknown parameter set '{name}' (have: {', '.join(SHARED_PARAMS)})")
     default = SHARED_PARAMS[name]
@@ -123,6 +205,23 @@ def shared_params(name: str, overrides: Mapping[str, str] | None = None) -> Para
 
 
 def get_entry(name: str) -> PlantEntry:
+    """The registry entry of a plant.
+
+    Parameters
+    ----------
+    name : str
+        Registered plant name.
+
+    Returns
+    -------
+    PlantEntry
+        Its entry in :data:`PLANTS`.
+
+    Raises
+    ------
+    KeyError
+        If ``name`` is not registered (the message suggests close names).
+    """
     if name not in PLANTS:
         raise KeyError(f"unknown plant '{name}'{did_you_mean(name, PLANTS)} "
                        f"(have: {', '.join(PLANTS)})")
@@ -130,7 +229,13 @@ def get_entry(name: str) -> PlantEntry:
 
 
 def param_files_in_use() -> dict[str, Path]:
-    """The parameter file each kind is read from now: built-in, or its ``--params`` replacement."""
+    """The parameter file each kind is read from now: built-in, or its ``--params`` replacement.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        Kind -> file, over every plant's and shared file.
+    """
     files = {}
     for path in sorted({e.params_file for e in PLANTS.values()} | set(SHARED_PARAMS.values())):
         kind = load_params(path, SCHEMAS).kind

@@ -120,7 +120,18 @@ class QuantityTextError(ValueError):
 
 
 def sane_range_text(dimension: str) -> str:
-    """The sane range of ``dimension`` in words, e.g. ``"|value| 1e-06 to 1e+09 kg, or 0"``."""
+    """The sane range of ``dimension`` in words, e.g. ``"|value| 1e-06 to 1e+09 kg, or 0"``.
+
+    Parameters
+    ----------
+    dimension : str
+        A key of :data:`SI_UNITS` (``"mass"``, ``"rot_stiffness"``, ...).
+
+    Returns
+    -------
+    str
+        The range of :data:`SANE_RANGES` in the SI unit of ``dimension`` (angles in deg).
+    """
     lo, hi = SANE_RANGES[dimension]
     unit = SI_UNITS[dimension] or "(dimensionless)"
     if dimension == "angle":
@@ -130,13 +141,42 @@ def sane_range_text(dimension: str) -> str:
 
 
 def is_sane(si_value: float, dimension: str) -> bool:
-    """Whether an SI value lies in the sane range of its dimension (0 always does)."""
+    """Whether an SI value lies in the sane range of its dimension (0 always does).
+
+    Parameters
+    ----------
+    si_value : float
+        The value in the SI unit of ``dimension`` (:data:`SI_UNITS`, e.g. kg, rad, N*m/rad).
+    dimension : str
+        A key of :data:`SI_UNITS` (``"mass"``, ``"rot_stiffness"``, ...).
+
+    Returns
+    -------
+    bool
+        True when ``si_value`` is 0 or ``lo <= |si_value| <= hi`` of :data:`SANE_RANGES`.
+    """
     lo, hi = SANE_RANGES[dimension]
     return si_value == 0 or lo <= abs(si_value) <= hi
 
 
 def parse_number(text: str) -> float:
-    """A plain decimal number (``"2.5e3"``, ``"-1"``, ``"nan"``) as a float; nothing else."""
+    """A plain decimal number (``"2.5e3"``, ``"-1"``, ``"nan"``) as a float; nothing else.
+
+    Parameters
+    ----------
+    text : str
+        The number text (no unit), at most :data:`MAX_NUMBER_CHARS` characters.
+
+    Returns
+    -------
+    float
+        The number (in whatever unit the text came with; none is applied here).
+
+    Raises
+    ------
+    QuantityTextError
+        If the text is too long or not a plain decimal number.
+    """
     text = text.strip()
     if len(text) > MAX_NUMBER_CHARS:
         raise QuantityTextError(f"number text of {len(text)} characters is too long "
@@ -149,8 +189,24 @@ def parse_number(text: str) -> float:
 def parse_number_list(text: str, nested: bool = True) -> list:
     """``"[1, 2.5, 3e2]"`` as a list of floats, ``"[[1, 0], [0, 1]]"`` as a list of rows.
 
-    Brackets are required, and each list holds at least one number; rows nest
-    one level at most.
+    Parameters
+    ----------
+    text : str
+        Bracketed list (no unit); each list holds at least one and at most
+        :data:`MAX_LIST_ITEMS` numbers.
+    nested : bool, optional
+        Whether rows may nest (one level at most).
+
+    Returns
+    -------
+    list
+        Floats, or lists of floats for rows (no unit applied).
+
+    Raises
+    ------
+    QuantityTextError
+        If a bracket is missing, a list is empty or too long, lists nest too deep, or an
+        item is not a number (:func:`parse_number`).
     """
     text = text.strip()
     if not (text.startswith("[") and text.endswith("]")):
@@ -202,7 +258,23 @@ def _closing_bracket(text: str) -> int:
 
 
 def parse_unit(text: str) -> pint.Unit:
-    """A unit expression such as ``"N*m/rad"`` or ``"percent"``; ``""`` is dimensionless."""
+    """A unit expression such as ``"N*m/rad"`` or ``"percent"``; ``""`` is dimensionless.
+
+    Parameters
+    ----------
+    text : str
+        The unit text, at most :data:`MAX_UNIT_CHARS` characters.
+
+    Returns
+    -------
+    pint.Unit
+        The unit of :data:`ureg`.
+
+    Raises
+    ------
+    QuantityTextError
+        If the text is too long, not a plain unit expression, or names an unknown unit.
+    """
     text = text.strip()
     if not text:
         return ureg.dimensionless
@@ -223,8 +295,23 @@ def parse_unit(text: str) -> pint.Unit:
 def split_quantity(text: str) -> tuple[float | list[float], str]:
     """``"72496 kg"`` -> ``(72496.0, "kg")``; ``"[1, 2] m"`` -> ``([1.0, 2.0], "m")``.
 
-    The unit may be empty. Raises :class:`QuantityTextError` on anything else,
-    including a bare unit (``"kg"``) and an unclosed bracket.
+    Parameters
+    ----------
+    text : str
+        Quantity text: a number or bracketed list, then a unit (which may be empty).
+
+    Returns
+    -------
+    magnitude : float or list
+        The number(s) in the unit of the text (not converted).
+    unit : str
+        The unit text, checked by :func:`parse_unit`.
+
+    Raises
+    ------
+    QuantityTextError
+        On anything else, including a bare unit (``"kg"``) and an unclosed bracket
+        (raised by :func:`parse_quantity_text` and the parsers it calls).
     """
     mag_text, unit = parse_quantity_text(text)
     magnitude = (parse_number_list(mag_text) if mag_text.startswith("[")
@@ -237,23 +324,66 @@ def split_quantity(text: str) -> tuple[float | list[float], str]:
 def to_si(magnitude, unit: str, dimension: str) -> float:
     """Convert ``magnitude`` given in ``unit`` to the SI unit of ``dimension``.
 
-    Raises ``pint.DimensionalityError`` when the unit has the wrong dimension and
-    ``pint.UndefinedUnitError`` for an unknown unit name.
+    Parameters
+    ----------
+    magnitude : float or list
+        Value(s) in ``unit``.
+    unit : str
+        Unit text (``""`` is dimensionless).
+    dimension : str
+        A key of :data:`SI_UNITS` (``"mass"``, ``"rot_stiffness"``, ...).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The value(s) in the SI unit of ``dimension`` (kg, rad, N*m/rad, ...).
+
+    Raises
+    ------
+    pint.DimensionalityError
+        When the unit has the wrong dimension (raised by pint).
+    pint.UndefinedUnitError
+        For an unknown unit name (raised by pint).
     """
     q = ureg.Quantity(magnitude, ureg.parse_units(unit) if unit else ureg.dimensionless)
     return q.to(SI_UNITS[dimension] or ureg.dimensionless).magnitude
 
 
 def unit_dimensionality(unit: str) -> str:
-    """The dimensionality of unit text, for messages (``"[length]"``)."""
+    """The dimensionality of unit text, for messages (``"[length]"``).
+
+    Parameters
+    ----------
+    unit : str
+        Unit text, as :func:`parse_unit`.
+
+    Returns
+    -------
+    str
+        pint's dimensionality, or ``"dimensionless"`` for empty text.
+    """
     return str(parse_unit(unit).dimensionality) if unit else "dimensionless"
 
 
 def parse_quantity_text(text: str) -> tuple[str, str]:
     """Split ``"72496 kg"`` (or ``"-1kg"``, ``"[1, 2] m"``) into magnitude and unit text.
 
-    The unit may be empty. Raises :class:`QuantityTextError` for empty or overlong
-    text and an unclosed bracket.
+    Parameters
+    ----------
+    text : str
+        Quantity text, at most :data:`MAX_TEXT_CHARS` characters.
+
+    Returns
+    -------
+    magnitude_text : str
+        The number or bracketed list, unparsed.
+    unit_text : str
+        The unit, unparsed; may be empty.
+
+    Raises
+    ------
+    QuantityTextError
+        For empty or overlong text and an unclosed bracket.
     """
     text = text.strip()
     if not text:

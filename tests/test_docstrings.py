@@ -31,20 +31,6 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 FOLDERS = ("design", "plants")
 
-# Files that other helpers are editing concurrently (issue 18); the lead adds their sections
-# after merging, then empties this set. Paths relative to the repository root.
-PENDING = {
-    "design/freqresp.py",
-    "design/margins.py",
-    "design/timeresponse.py",
-    "design/locus.py",
-    "design/lti.py",
-    "design/stiffness.py",
-    "plants/params.py",
-    "plants/units.py",
-    "plants/registry.py",
-}
-
 SECTIONS = ("Parameters", "Other Parameters", "Returns", "Yields", "Receives", "Raises",
             "Warns", "Warnings", "See Also", "Notes", "References", "Examples", "Attributes",
             "Methods")
@@ -233,14 +219,10 @@ def _modules() -> list[str]:
                   for p in (ROOT / folder).rglob("*.py"))
 
 
-@pytest.mark.parametrize("module", [m for m in _modules() if m not in PENDING])
+@pytest.mark.parametrize("module", _modules())
 def test_public_api_has_numpydoc_sections(module):
     problems = check_source((ROOT / module).read_text(), module)
     assert not problems, "\n".join(problems)
-
-
-def test_pending_list_names_existing_files():
-    assert PENDING <= set(_modules()), PENDING - set(_modules())
 
 
 GOOD = '''
