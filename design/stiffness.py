@@ -11,8 +11,10 @@ The interface frequency is proportional to ``sqrt(p)``; the caller converts
 find the *neutral-stability stiffness*, the smallest ``p`` above which the
 loop stays stable over the whole range examined:
 
-* :func:`neutral_stiffness`: every imaginary-axis crossing of the closed-loop
-  eigenvalues (:func:`design.locus.imaginary_axis_crossings`, Brent-refined);
+* :func:`neutral_stiffness`: the imaginary-axis crossings of the closed-loop
+  eigenvalues, bracketed on a batched grid of the deflated family and solved
+  directly by Newton on the critical eigenvalue (its exact slope from the
+  left and right eigenvectors);
 * :func:`sweep_and_bisect`: the robust baseline, a monotone-threshold search on
   any scalar metric (spectral abscissa, peak pointing error, ...) that also
   yields the trade table;
@@ -38,18 +40,32 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.linalg
 
 from arcsec.design.certificates import balancing_scale, flexible_schur
-from arcsec.design.locus import AxisCrossing, imaginary_axis_crossings
-from arcsec.design.lti import spectral_abscissa
+from arcsec.design.locus import AxisCrossing, _sign_changes
+from arcsec.design.lti import flexible_eigenvalues, spectral_abscissa
 
 #: Relative residual above which a subspace is not treated as invariant.
 _INVARIANCE_RTOL = 1e-8
+#: Newton solve of an imaginary-axis crossing: relative step at convergence, step budget.
+_NEWTON_RTOL = 1e-13
+_NEWTON_MAX = 30
+#: Grid points per batched eigenvalue call when walking down from the top of the range.
+_DESCENT_BATCH = 6
 
 
 @dataclass(frozen=True, eq=False)
 class StiffnessFamily:
-    """``A(p) = A0 + p A1 + sqrt(p) A_half`` (1/s) with ``n_rigid`` eigenvalues at the origin."""
+    """``A(p) = A0 + p A1 + sqrt(p) A_half`` (1/s) with ``n_rigid`` eigenvalues at the origin.
+
+    Attributes
+    ----------
+    A0, A1, A_half : numpy.ndarray
+        Square matrices of equal shape (1/s; ``p`` is dimensionless).
+    n_rigid : int
+        Eigenvalues at the origin for every ``p``.
+    """
 
     A0: np.ndarray
     A1: np.ndarray
@@ -57,13 +73,40 @@ class StiffnessFamily:
     n_rigid: int = 0
 
     def matrix(self, p: float) -> np.ndarray:
-        """Closed-loop state matrix at stiffness factor ``p >= 0``."""
+        """Closed-loop state matrix at stiffness factor ``p >= 0``.
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless; 1 is the reference interface).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``A(p)`` (1/s).
+
+        Raises
+        ------
+        ValueError
+            If ``p < 0``.
+        """
         if p < 0:
             raise ValueError(f"the stiffness factor must be >= 0, got {p}")
         return self.A0 + p * self.A1 + math.sqrt(p) * self.A_half
 
     def abscissa(self, p: float) -> float:
-        """Largest real part of the flexible eigenvalues at ``p`` (1/s)."""
+        """Largest real part of the flexible eigenvalues at ``p`` (1/s).
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless), as :meth:`matrix`.
+
+        Returns
+        -------
+        float
+            The spectral abscissa (1/s), ``n_rigid`` eigenvalues at the origin discounted.
+        """
         return spectral_abscissa(self.matrix(p), self.n_rigid)
 
     def deflated(self, p_ref: float = 1.0) -> StiffnessFamily:
@@ -71,8 +114,23 @@ class StiffnessFamily:
 
         The subspace is found at ``p_ref`` (ordered real Schur form of the
         balanced matrix, :func:`design.certificates.flexible_schur`) and checked
-        to be invariant under ``A0``, ``A1`` and ``A_half`` separately. The
-        result has ``n_rigid = 0`` and the same flexible eigenvalues for every p.
+        to be invariant under ``A0``, ``A1`` and ``A_half`` separately.
+
+        Parameters
+        ----------
+        p_ref : float, optional
+            Stiffness factor (dimensionless) at which the subspace is computed.
+
+        Returns
+        -------
+        StiffnessFamily
+            The restricted family (1/s), ``n_rigid = 0``, with the same flexible
+            eigenvalues for every p; ``self`` when ``n_rigid`` is already 0.
+
+        Raises
+        ------
+        ValueError
+            If the subspace leaks more than 1e-8 relative under one of the matrices.
         """
         if self.n_rigid == 0:
             return self
@@ -92,7 +150,23 @@ class StiffnessFamily:
         return StiffnessFamily(*parts, n_rigid=0)
 
     def shifted(self, alpha: float) -> StiffnessFamily:
-        """``A(p) + alpha I``: its stability means decay rate ``alpha`` (1/s) for ``A(p)``."""
+        """``A(p) + alpha I``: its stability means decay rate ``alpha`` (1/s) for ``A(p)``.
+
+        Parameters
+        ----------
+        alpha : float
+            Decay rate (1/s).
+
+        Returns
+        -------
+        StiffnessFamily
+            The shifted family (1/s).
+
+        Raises
+        ------
+        ValueError
+            If the family still has rigid eigenvalues (deflate it first).
+        """
         if self.n_rigid:
             raise ValueError("shift a deflated family (n_rigid = 0); rigid eigenvalues would move")
         return replace(self, A0=self.A0 + alpha * np.eye(self.A0.shape[0]))
@@ -103,13 +177,31 @@ class CallableFamily:
     """A closed-loop family ``matrix(p)`` that is not affine in p (e.g. a filter retuned with p).
 
     Works with :func:`neutral_stiffness` (without ``decay``) and :func:`sweep_and_bisect`.
+
+    Attributes
+    ----------
+    matrix : callable
+        Stiffness factor p (dimensionless) -> closed-loop state matrix (1/s).
+    n_rigid : int
+        Eigenvalues at the origin for every ``p``.
     """
 
     matrix: Callable[[float], np.ndarray]
     n_rigid: int = 0
 
     def abscissa(self, p: float) -> float:
-        """Largest real part of the flexible eigenvalues at ``p`` (1/s)."""
+        """Largest real part of the flexible eigenvalues at ``p`` (1/s).
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless).
+
+        Returns
+        -------
+        float
+            The spectral abscissa (1/s), ``n_rigid`` eigenvalues at the origin discounted.
+        """
         return spectral_abscissa(self.matrix(p), self.n_rigid)
 
 
@@ -117,11 +209,31 @@ def family_from_model(model, term: str, matrix_of: Callable[[object], np.ndarray
                       n_rigid: int) -> StiffnessFamily:
     """Stiffness family of connection ``term`` of a second-order model.
 
-    ``model`` has ``scaled(term, factor, damping_factor)`` (see
-    :class:`plants.second_order.SecondOrderModel`) and ``matrix_of(model)``
-    returns the closed-loop state matrix. The closed loop is affine in the
-    plant's state matrix, which is affine in the stiffness and damping, so
-    three evaluations give the family exactly; a fourth checks it.
+    The closed loop is affine in the plant's state matrix, which is affine in the
+    stiffness and damping, so three evaluations give the family exactly; a fourth
+    (at p = 4) checks it.
+
+    Parameters
+    ----------
+    model : object
+        Second-order model with ``scaled(term, factor, damping_factor)`` (see
+        :class:`plants.second_order.SecondOrderModel`); the factors are dimensionless.
+    term : str
+        Name of the connection (spring-damper) whose stiffness is scaled.
+    matrix_of : callable
+        Model -> closed-loop state matrix (1/s).
+    n_rigid : int
+        Closed-loop eigenvalues at the origin.
+
+    Returns
+    -------
+    StiffnessFamily
+        ``A(p)`` (1/s) for the stiffness factor p (dimensionless).
+
+    Raises
+    ------
+    ValueError
+        If the closed loop is not affine in the stiffness of ``term``.
     """
     A0 = matrix_of(model.scaled(term, 0.0, 0.0))
     family = StiffnessFamily(A0, matrix_of(model.scaled(term, 1.0, 0.0)) - A0,
@@ -132,84 +244,232 @@ def family_from_model(model, term: str, matrix_of: Callable[[object], np.ndarray
     return family
 
 
-class _Counted:
-    """A function wrapper that counts its calls."""
-
-    def __init__(self, fun):
-        self.fun, self.calls = fun, 0
-
-    def __call__(self, x):
-        self.calls += 1
-        return self.fun(x)
-
-
 @dataclass(frozen=True)
 class NeutralStiffness:
     """Neutral-stability stiffness factor from the imaginary-axis crossings.
 
-    ``factor`` is the smallest p in ``[p_lo, p_hi]`` above which the loop is
-    stable (``p_lo`` when it is stable over the whole range, inf when unstable
-    at ``p_hi``); ``crossing_hz`` the frequency of the eigenvalue crossing there
-    (Hz); ``unstable`` the parameter intervals with an unstable loop;
-    ``evaluations`` the eigenvalue problems solved; ``seconds`` wall time.
+    Attributes
+    ----------
+    factor : float
+        Smallest stiffness factor p (dimensionless) in ``[p_lo, p_hi]`` above which the
+        loop is stable (``p_lo`` when it is stable over the whole range, inf when
+        unstable at ``p_hi``).
+    crossings : tuple of AxisCrossing
+        The crossings found (p dimensionless, frequency rad/s): every crossing of the
+        range when ``complete``, else only the topmost one.
+    unstable : tuple of (float, float)
+        Stiffness-factor intervals with an unstable loop (none when not ``complete``).
+    p_range : (float, float)
+        ``(p_lo, p_hi)`` examined (dimensionless).
+    evaluations : int
+        Eigenvalue problems solved.
+    seconds : float
+        Wall time (s).
+    complete : bool
+        Whether the whole range was scanned.
     """
 
     factor: float
-    crossing_hz: float
     crossings: tuple[AxisCrossing, ...]
     unstable: tuple[tuple[float, float], ...]
     p_range: tuple[float, float]
     evaluations: int
     seconds: float
+    complete: bool = True
+
+    @property
+    def crossing_hz(self) -> float:
+        """Frequency (Hz) of the eigenvalue crossing at :attr:`factor` (NaN if none)."""
+        top = [c for c in self.crossings if c.parameter == self.factor]
+        return top[0].freq_hz if top else math.nan
 
     @property
     def required(self) -> bool:
+        """Whether the loop needs more than ``p_lo`` to be stable."""
         return self.factor > self.p_range[0]
 
     def to_dict(self) -> dict:
+        """JSON-friendly summary (the fields except ``complete``, and ``crossing_hz``, Hz).
+
+        Returns
+        -------
+        dict
+            ``factor``, ``crossing_hz`` (Hz), ``crossings`` (each its ``to_dict``),
+            ``unstable``, ``p_range``, ``evaluations`` and ``seconds`` (s).
+        """
         return {"factor": self.factor, "crossing_hz": self.crossing_hz,
                 "crossings": [c.to_dict() for c in self.crossings],
                 "unstable": [list(i) for i in self.unstable], "p_range": list(self.p_range),
                 "evaluations": self.evaluations, "seconds": self.seconds}
 
 
+class _Abscissa:
+    """Flexible eigenvalues, spectral abscissa and its slope of a stiffness family, counted.
+
+    A :class:`StiffnessFamily` is deflated once (rigid eigenvalues removed,
+    :meth:`StiffnessFamily.deflated`) and its grid matrices are stacked into
+    one batched ``numpy.linalg.eigvals`` call; a :class:`CallableFamily` is
+    evaluated matrix by matrix with its rigid eigenvalues discounted.
+    """
+
+    def __init__(self, family, decay: float):
+        if isinstance(family, StiffnessFamily):
+            family = family.deflated()
+            family = family.shifted(decay) if decay else family
+        elif decay:
+            raise ValueError("decay needs a StiffnessFamily (it is deflated and shifted)")
+        self.family, self.calls = family, 0
+
+    def eigs(self, ps: np.ndarray) -> list[np.ndarray]:
+        """Flexible eigenvalues (1/s) at each stiffness factor of ``ps``."""
+        self.calls += len(ps)
+        fam = self.family
+        if isinstance(fam, StiffnessFamily):
+            stack = (fam.A0[None] + np.asarray(ps)[:, None, None] * fam.A1[None]
+                     + np.sqrt(ps)[:, None, None] * fam.A_half[None])
+            return list(np.linalg.eigvals(stack))
+        return [flexible_eigenvalues(np.linalg.eigvals(m), fam.n_rigid, m)
+                for m in map(fam.matrix, ps)]
+
+    def derivative(self, p: float) -> np.ndarray:
+        """``dA/dp`` at ``p`` (exact for a StiffnessFamily, central difference otherwise)."""
+        fam = self.family
+        if isinstance(fam, StiffnessFamily):
+            return fam.A1 + fam.A_half / (2 * math.sqrt(p))
+        h = 1e-6 * p
+        return (fam.matrix(p + h) - fam.matrix(p - h)) / (2 * h)
+
+    def critical(self, p: float) -> tuple[complex, complex]:
+        """Rightmost flexible eigenvalue at ``p`` and its slope dλ/dp (first-order
+        perturbation with the left and right eigenvectors from inverse iteration)."""
+        (lam,) = self.eigs(np.array([p]))
+        crit = lam[np.argmax(lam.real)]
+        M = self.family.matrix(p)
+        n = M.shape[0]
+        lu = scipy.linalg.lu_factor(M - crit * (1 + 4 * np.finfo(float).eps) * np.eye(n),
+                                    check_finite=False)
+        ones = np.ones(n, dtype=complex)
+        right = scipy.linalg.lu_solve(lu, ones, check_finite=False)
+        left = scipy.linalg.lu_solve(lu, ones, trans=1, check_finite=False)
+        slope = (left @ self.derivative(p) @ right) / (left @ right)
+        return complex(crit), complex(slope)
+
+
+def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> AxisCrossing:
+    """The crossing in the bracket [a, b] of the spectral abscissa (``fa``, ``fb``: its values).
+
+    Newton on the real part of the rightmost eigenvalue, ``Re λ(p) = 0``, i.e.
+    on the factor of ``det(jωI - A(p))`` that vanishes there, with the exact
+    eigenvalue slope, kept inside the shrinking bracket (bisection in log p
+    when a step leaves it) and stopped at a step below 1e-13 relative.
+    """
+    p = a - fa * (b - a) / (fb - fa)
+    crit = 0j
+    for _ in range(_NEWTON_MAX):
+        crit, slope = ev.critical(p)
+        f, df = crit.real, slope.real
+        if (f >= 0) == (fa >= 0):
+            a, fa = p, f
+        else:
+            b, fb = p, f
+        step = f / df if df != 0 else math.inf
+        if abs(step) <= _NEWTON_RTOL * p:
+            p -= step
+            break
+        p = p - step if a < p - step < b else math.sqrt(a * b) if a > 0 else 0.5 * (a + b)
+    return AxisCrossing(float(p), abs(crit.imag), "stabilising" if fa >= 0 else "destabilising")
+
+
 def neutral_stiffness(family: StiffnessFamily | CallableFamily, p_lo: float, p_hi: float, *,
-                      n_grid: int = 60, decay: float = 0.0) -> NeutralStiffness:
+                      n_grid: int = 60, decay: float = 0.0,
+                      complete: bool = True) -> NeutralStiffness:
     """Neutral-stability (or decay-rate ``decay``, 1/s) stiffness factor in ``[p_lo, p_hi]``.
 
-    ``decay`` needs a :class:`StiffnessFamily` (it is deflated and shifted).
+    The spectral abscissa is sampled on a geometric grid (batched eigenvalue
+    problems of the deflated family) and every sign change is solved directly by
+    :func:`_axis_crossing` (Newton on the critical eigenvalue, to 1e-13 relative).
+    Islands of instability narrower than one grid step can be missed.
+
+    Parameters
+    ----------
+    family : StiffnessFamily or CallableFamily
+        Closed-loop state matrix (1/s) against the stiffness factor (dimensionless).
+    p_lo, p_hi : float
+        Stiffness-factor range (dimensionless), ``0 < p_lo < p_hi``.
+    n_grid : int, optional
+        Geometric grid points.
+    decay : float, optional
+        Required decay rate (1/s); needs a :class:`StiffnessFamily` (it is deflated and
+        shifted).
+    complete : bool, optional
+        False walks the grid down from ``p_hi`` in batches and stops at the first
+        unstable point: only the topmost crossing, which decides ``factor``, is solved.
+
+    Returns
+    -------
+    NeutralStiffness
+        The factor (dimensionless), crossings (rad/s), unstable intervals and cost.
+
+    Raises
+    ------
+    ValueError
+        If ``decay`` is given with a :class:`CallableFamily`, or deflation fails
+        (:meth:`StiffnessFamily.deflated`).
     """
     start = time.perf_counter()
-    fam = family.deflated().shifted(decay) if decay else family
-    counted = _Counted(fam.matrix)
-    crossings = tuple(imaginary_axis_crossings(counted, p_lo, p_hi, n_rigid=fam.n_rigid,
-                                               n_grid=n_grid))
-    stable_lo = spectral_abscissa(counted(p_lo), fam.n_rigid) < 0
-    stable_hi = spectral_abscissa(counted(p_hi), fam.n_rigid) < 0
-    edges = [p_lo] + [c.parameter for c in crossings] + [p_hi]
-    unstable, stable = [], stable_lo
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
-        if not stable:
-            unstable.append((a, b))
-        stable = not stable
-    if not stable_hi:
-        factor, freq = math.inf, math.nan
-    elif crossings:
-        factor, freq = crossings[-1].parameter, crossings[-1].freq_hz
+    ev = _Abscissa(family, decay)
+    grid = np.geomspace(p_lo, p_hi, n_grid)
+    values = np.full(n_grid, np.nan)
+    sizes = np.full(n_grid, np.nan)
+    batch = n_grid if complete else _DESCENT_BATCH
+    hi = n_grid
+    while hi > 0:
+        lo = max(0, hi - batch)
+        for i, lam in zip(range(lo, hi), ev.eigs(grid[lo:hi]), strict=True):
+            values[i] = lam.real.max(initial=-np.inf)
+            sizes[i] = np.abs(lam).max(initial=0.0)
+        if values[-1] >= 0 or (not complete and np.any(values[lo:hi] >= 0)):
+            break
+        hi = lo
+    first = int(np.flatnonzero(~np.isnan(values))[0])
+    flips = first + np.flatnonzero(_sign_changes(values[first:], sizes[first:]))
+    if not complete:
+        flips = flips[-1:]
+    crossings = tuple(_axis_crossing(ev, grid[i], grid[i + 1], values[i], values[i + 1])
+                      for i in flips)
+    if values[-1] >= 0:
+        factor = math.inf
     else:
-        factor, freq = p_lo, math.nan
-    return NeutralStiffness(factor, freq, crossings, tuple(unstable), (p_lo, p_hi),
-                            counted.calls, time.perf_counter() - start)
+        factor = crossings[-1].parameter if crossings else p_lo
+    unstable = []
+    if complete:
+        edges = [p_lo] + [c.parameter for c in crossings] + [p_hi]
+        stable = values[0] < 0
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            if not stable:
+                unstable.append((a, b))
+            stable = not stable
+    return NeutralStiffness(factor, crossings, tuple(unstable), (p_lo, p_hi), ev.calls,
+                            time.perf_counter() - start, complete)
 
 
 @dataclass(frozen=True)
 class ThresholdResult:
     """Smallest parameter meeting ``metric(x) <= limit`` for every sampled larger x.
 
-    ``value`` is the upper end of the final bracket (meets the limit; inf when
-    even ``hi`` fails, ``lo`` when the whole range meets it); ``bracket`` the
-    final ``(fails, meets)`` pair; ``samples`` every ``(x, metric)`` evaluated,
-    sweep first; ``iterations`` the bisection steps.
+    Attributes
+    ----------
+    value : float
+        Upper end of the final bracket (meets the limit; inf when even ``hi`` fails,
+        ``lo`` when the whole range meets it), in the unit of x.
+    bracket : (float, float)
+        The final ``(fails, meets)`` pair (unit of x).
+    samples : tuple of (float, float)
+        Every ``(x, metric)`` evaluated, sweep first (units of x and of the metric).
+    iterations : int
+        Bisection steps.
+    seconds : float
+        Wall time (s).
     """
 
     value: float
@@ -220,9 +480,18 @@ class ThresholdResult:
 
     @property
     def evaluations(self) -> int:
+        """Number of metric evaluations."""
         return len(self.samples)
 
     def to_dict(self) -> dict:
+        """JSON-friendly summary: the fields and ``evaluations``.
+
+        Returns
+        -------
+        dict
+            ``value``, ``bracket``, ``samples`` (unit of x and of the metric),
+            ``iterations``, ``evaluations`` and ``seconds`` (s).
+        """
         return {"value": self.value, "bracket": list(self.bracket),
                 "samples": [list(s) for s in self.samples], "iterations": self.iterations,
                 "evaluations": self.evaluations, "seconds": self.seconds}
@@ -234,9 +503,26 @@ def sweep_and_bisect(metric: Callable[[float], float], limit: float, lo: float, 
 
     A point meets the requirement when ``metric(x) <= limit`` (NaN fails). The
     sweep finds the largest grid point that fails; geometric bisection between
-    it and the next grid point stops at a bracket ratio of ``1 + rtol``. The
-    metric is assumed to meet the limit everywhere above the last failure
-    (check the samples for monotonicity).
+    it and the next grid point narrows the bracket. The metric is assumed to meet
+    the limit everywhere above the last failure (check the samples for monotonicity).
+
+    Parameters
+    ----------
+    metric : callable
+        x -> scalar metric (e.g. spectral abscissa in 1/s, peak pointing error in rad).
+    limit : float
+        Largest acceptable metric value (the metric's unit).
+    lo, hi : float
+        Range of x (e.g. a dimensionless stiffness factor), ``0 < lo < hi``.
+    n_grid : int, optional
+        Geometric sweep points.
+    rtol : float, optional
+        Bisection stops at a bracket ratio of ``1 + rtol`` (dimensionless).
+
+    Returns
+    -------
+    ThresholdResult
+        The threshold (unit of x), its bracket and every sample.
     """
     start = time.perf_counter()
     samples = []
