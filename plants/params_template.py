@@ -27,7 +27,19 @@ def _value(v) -> str:
 
 
 def template(name: str) -> str:
-    """The commented TOML template of plant (or shared parameter set) ``name``."""
+    """The commented TOML template of plant (or shared parameter set) ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A registered plant or shared parameter set.
+
+    Returns
+    -------
+    str
+        The template: the built-in file's entries, each under a comment with its meaning,
+        units and allowed range; it loads to the same parameters.
+    """
     path = SHARED_PARAMS[name] if name in SHARED_PARAMS else get_entry(name).params_file
     raw = tomllib.loads(path.read_text(encoding="utf-8"))
     meta = raw.pop("meta")

@@ -73,7 +73,18 @@ _REPLACEMENTS: dict[str, Path] = {}
 
 
 def kind_of(name: str) -> str:
-    """The parameter-file kind of a registered plant or shared parameter set."""
+    """The parameter-file kind of a registered plant or shared parameter set.
+
+    Parameters
+    ----------
+    name : str
+        A registered plant (``iog``) or shared parameter set (``calibration``).
+
+    Returns
+    -------
+    str
+        The ``meta.kind`` of its built-in parameter file (``ips-iog``).
+    """
     path = SHARED_PARAMS[name] if name in SHARED_PARAMS else get_entry(name).params_file
     return load_params(path, SCHEMAS).kind
 
@@ -98,6 +109,11 @@ def replacing_params(path: str | Path, expected_kinds: tuple[str, ...] | None = 
     ------
     str
         The kind of the file.
+
+    Raises
+    ------
+    ParamError
+        The file is invalid or its kind is not one of ``expected_kinds``.
     """
     kind = load_params(path, SCHEMAS).kind
     if expected_kinds is not None and kind not in expected_kinds:
@@ -116,7 +132,25 @@ def replacing_params(path: str | Path, expected_kinds: tuple[str, ...] | None = 
 
 @contextmanager
 def replacing_each(paths, expected_kinds: tuple[str, ...] | None = None):
-    """:func:`replacing_params` for several files, at most one of each kind."""
+    """:func:`replacing_params` for several files, at most one of each kind.
+
+    Parameters
+    ----------
+    paths : iterable of str or pathlib.Path, or None
+        The replacing parameter files.
+    expected_kinds : tuple of str, optional
+        The kinds accepted (any when None).
+
+    Yields
+    ------
+    dict
+        ``{kind: path}`` of the files in force.
+
+    Raises
+    ------
+    ParamError
+        A file is invalid, of a kind not expected, or a second file of one kind.
+    """
     from contextlib import ExitStack
 
     with ExitStack() as stack:
