@@ -22,6 +22,7 @@ import sys
 
 import numpy as np
 
+from arcsec import cache_command
 from plants.params import ParamError
 from plants.registry import PLANTS, plant_params
 
@@ -166,6 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", default="out", help="output folder (default: out)")
     q.add_argument("--studies", help="comma-separated subset of studies")
     q.set_defaults(func=_cmd_report)
+    cache_command.add_parser(sub)
     return parser
 
 

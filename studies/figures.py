@@ -16,9 +16,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 def figure_svg(fig) -> str:
     """The figure as an SVG document string, without a date stamp (deterministic).
 
-    The first rendering is kept on the figure, so the report page and the SVG
-    file show the same drawing.
+    ``fig`` is a matplotlib figure or, for a result rebuilt from the cache, its
+    SVG text (returned as it is). The first rendering is kept on the figure, so
+    the report page and the SVG file show the same drawing.
     """
+    if isinstance(fig, str):
+        return fig
     cached = getattr(fig, "_arcsec_svg", None)
     if cached is not None:  # layout engines can move axes slightly on every redraw
         return cached

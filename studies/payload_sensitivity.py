@@ -14,7 +14,11 @@ the interface frequency for neutral stability (:mod:`studies.payload_metrics`).
 The sweep runs in chunks (:mod:`studies.sweep_exec`): on a local process pool
 by default, on a Dask cluster with ``executor=dask`` and ``scheduler=ADDRESS``;
 every chunk is stored as it finishes, so a rerun resumes, and the merged
-labelled results are written as netCDF (``results.nc`` in the store).
+labelled results are written as netCDF (``results.nc`` in the store). The
+store's name covers the settings, the code, the library versions and any
+``--params`` replacement file (:func:`studies.cache.inputs_digest`); a store
+under a cache folder that cannot be written is replaced, with one warning,
+by a temporary folder that is removed after the run.
 
 The seed's verdict becomes a statistic: the *spread* of an option is the
 ratio of the 90th to the 10th percentile of the peak error over the family,
@@ -28,6 +32,7 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
+import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -120,7 +125,7 @@ def store_dir(config: Config) -> Path:
         return Path(config.store_dir)
     settings = {k: v for k, v in asdict(config).items() if k not in EXECUTION_FIELDS}
     key = hashlib.sha256((json.dumps(settings, sort_keys=True)
-                          + cache.code_and_params_digest()).encode()).hexdigest()[:16]
+                          + cache.inputs_digest()).encode()).hexdigest()[:16]
     return cache.cache_dir() / "sweeps" / f"{NAME}-{key}"
 
 
@@ -137,12 +142,31 @@ def assemble(paths) -> xr.Dataset:
 
 def sweep(config: Config) -> xr.Dataset:
     """Run (or resume) the sweep; the merged dataset, also written to ``results.nc``."""
-    from .runner import atomic_write
+    return _sweep_stored(config)[0]
 
+
+def _sweep_stored(config: Config) -> tuple[xr.Dataset, Path | None]:
+    """The merged dataset and the ``results.nc`` it was written to (None: not kept)."""
     root = store_dir(config)
+    try:
+        return _sweep_into(config, root), root / "results.nc"
+    except OSError as exc:
+        if config.store_dir:  # the user's own folder: a clear failure
+            raise
+        from .notices import warn
+
+        warn(f"cannot use the sweep store {root} ({type(exc).__name__}: {exc}); "
+             "sweeping into a temporary folder")
+    with tempfile.TemporaryDirectory(prefix="arcsec-sweep-") as tmp:
+        return _sweep_into(config, Path(tmp)), None
+
+
+def _sweep_into(config: Config, root: Path) -> xr.Dataset:
+    from .atomic import atomic_write
+
     paths = run_chunks(evaluate_chunk, sweep_chunks(config), executor=config.executor,
                        scheduler=config.scheduler or None, workers=config.workers or None,
-                       store_dir=root, identity=cache.code_and_params_digest())
+                       store_dir=root, identity=cache.inputs_digest())
     ds = assemble(paths)
     ds.attrs.update({"title": TITLE, "seed": config.seed,
                      "unstable": "peak_arcsec = inf and disk_margin = 0 for unstable loops",
@@ -296,7 +320,8 @@ def _verdicts(summary: pd.DataFrame, drivers: pd.DataFrame) -> list[SeedComparis
 
 def run(config: Config) -> StudyResult:
     result = StudyResult(NAME, TITLE, REPRODUCES, config_dict(config))
-    frame = payload_table(sweep(config))
+    ds, results_file = _sweep_stored(config)
+    frame = payload_table(ds)
     summary = summary_table(frame, config.requirement_arcsec)
     req = f"{config.requirement_arcsec:g} arcsec"
     result.add_table("summary", f"Per option over {config.n_per_option} sampled telescopes: "
@@ -336,7 +361,9 @@ def run(config: Config) -> StudyResult:
                         f"is {structure_kg:.0f} kg, so heavy telescopes dominate the body whose "
                         f"line of sight is held; products of inertia from the look angle are "
                         f"dropped.")
-    result.notes.append(f"Labelled results (netCDF): {store_dir(config) / 'results.nc'}")
+    result.notes.append(f"Labelled results (netCDF): {results_file}" if results_file else
+                        "Labelled results (netCDF): not kept (the sweep store could not be "
+                        "written)")
     return result
 
 

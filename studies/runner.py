@@ -18,8 +18,6 @@ from __future__ import annotations
 import contextvars
 import json
 import math
-import os
-import tempfile
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import cache
+from .atomic import atomic_write
 from .base import StudyResult, apply_sets, config_dict
 from .figures import figure_svg
 from .registry import STUDIES
@@ -94,20 +93,6 @@ _SESSION: dict[str, StudyResult] = {}
 _USE_CACHE: contextvars.ContextVar[bool] = contextvars.ContextVar("use_cache", default=False)
 
 
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same directory and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
 def _strict(value):
     """Replace non-finite floats by the strings "nan", "inf", "-inf" (strict JSON)."""
     if isinstance(value, float) and not math.isfinite(value):
@@ -133,6 +118,7 @@ def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
     """Run one study, write its files, print its seed comparisons (or JSON); exit status."""
     import sys
 
+    check_out_dir(out_dir)
     outcome = run_named(name, sets, use_cache=True)
     path = write_outcome(outcome, Path(out_dir))
     if as_json:
@@ -161,12 +147,49 @@ def main_for(name: str, argv: list[str] | None = None) -> int:
     return run_and_print(name, sets, args.out, args.json)
 
 
+def check_out_dir(out_dir: str | Path) -> Path:
+    """``out_dir`` as a folder this process can write, created if missing; else ParamError.
+
+    Called before a study runs, so a bad ``--out`` (a file, a folder that cannot
+    be written, a path under a file or under /proc) changes nothing on disk.
+    """
+    import tempfile
+
+    from plants.params import ParamError
+
+    folder = Path(out_dir)
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise NotADirectoryError(f"{folder} is a file, not a folder")
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise ParamError("--out", None, f"cannot write into {folder}: "
+                         f"{exc.strerror or exc}", "a writable folder") from None
+    return folder
+
+
 def write_outcome(outcome: StudyOutcome, out_dir: Path) -> Path:
+    """Write ``<out_dir>/<study>/result.json``, its tables (CSV) and figures (SVG) atomically.
+
+    Raises :class:`~plants.params.ParamError` naming ``--out`` when a file
+    cannot be written (each file is then either its previous version or absent).
+    """
+    from plants.params import ParamError
+
     folder = Path(out_dir) / outcome.name
-    atomic_write(folder / "result.json", outcome_json(outcome).encode())
+    files = {}
     if outcome.result is not None:
         for key, (_, frame) in outcome.result.tables.items():
-            atomic_write(folder / f"{key}.csv", frame.to_csv(index=False).encode())
+            files[f"{key}.csv"] = frame.to_csv(index=False).encode()
         for key, fig in outcome.result.figures.items():
-            atomic_write(folder / f"{key}.svg", figure_svg(fig).encode())
+            files[f"{key}.svg"] = figure_svg(fig).encode()
+    files["result.json"] = outcome_json(outcome).encode()  # last: its tables are in place
+    for name, data in files.items():
+        try:
+            atomic_write(folder / name, data)
+        except OSError as exc:
+            raise ParamError("--out", None, f"cannot write {folder / name}: "
+                             f"{exc.strerror or exc}", "a writable folder") from None
     return folder / "result.json"

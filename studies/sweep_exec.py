@@ -4,8 +4,10 @@ A sweep is a list of :class:`Chunk` (an index, a picklable piece of work and
 a seed derived from the sweep seed and the index only) and a module-level
 function ``fn(chunk) -> xarray.Dataset``. :func:`run_chunks` evaluates every
 chunk not yet stored and writes each result, as it arrives, to
-``store_dir/chunk-NNNNNN.nc`` (netCDF 3 through scipy; a temporary file and a
-rename, so a file is either complete or absent). It returns the chunk files
+``store_dir/chunk-NNNNNN-DIGEST.nc`` (netCDF 3 through scipy; DIGEST is the
+start of the file's SHA-256; a temporary file and a rename, so a file is
+either complete or absent, and a damaged one is recognised, discarded with
+one warning line and recomputed). It returns the chunk files
 in chunk order, so the assembled result does not depend on the order in
 which chunks finish, on the executor or on the number of workers. Results
 travel back to this process, which encodes and writes them while the workers
@@ -13,10 +15,13 @@ go on, so the workers need no shared file system.
 
 * ``executor="local"``: a ``concurrent.futures.ProcessPoolExecutor`` (one
   process per core by default, forked from a fork server that has imported
-  ``fn``'s module);
+  ``fn``'s module); the workers end with the process that started them, even
+  when it is killed with SIGKILL (each watches its pid);
 * ``executor="dask"``: ``distributed.Client(scheduler)`` on an existing
   cluster (an address such as ``tcp://HOST:PORT``, or a cluster object); the
-  workers must be able to import ``fn``'s module;
+  workers must be able to import ``fn``'s module; when the cluster has had no
+  worker for ``worker_timeout_s`` the sweep stops with :class:`SweepStalled`
+  (the stored chunks are kept for a resume);
 * ``executor="serial"``: in this process.
 
 Every chunk runs with single-threaded BLAS (``threadpoolctl``: in this
@@ -28,7 +33,8 @@ oversubscribing the cores.
 
 Resuming: ``store_dir/manifest.json`` holds a fingerprint of ``fn``, the
 chunks and ``identity`` (e.g. a code digest); a rerun with the same
-fingerprint skips stored chunks, a different one is refused. Failures: a
+fingerprint skips stored chunks, a different one is refused (a damaged
+manifest is replaced, with a warning, and its chunks recomputed). Failures: a
 chunk whose function raises, or that was running in a process pool when a
 worker process died, is retried up to ``retries`` times (no more chunks run
 at once than there are workers, so a crash implicates only chunks in
@@ -44,6 +50,10 @@ import io
 import json
 import os
 import pickle
+import re
+import select
+import threading
+import time
 from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -56,6 +66,8 @@ from typing import Any
 import numpy as np
 
 EXECUTORS = ("local", "dask", "serial")
+#: Seconds a Dask sweep waits while the cluster has no worker before it stops.
+DASK_WORKER_TIMEOUT_S = 60.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +99,10 @@ class ChunkFailed(RuntimeError):
         self.index, self.attempts, self.cause = index, attempts, cause
 
 
+class SweepStalled(RuntimeError):
+    """A Dask cluster had no worker for the stated time; the stored chunks are kept."""
+
+
 def encode(dataset) -> bytes:
     """A chunk's dataset as netCDF 3 bytes (scipy engine: no HDF5 library needed)."""
     return bytes(dataset.to_netcdf(engine="scipy"))
@@ -108,41 +124,108 @@ def fingerprint(fn: Callable, chunks: Sequence[Chunk], identity: str = "") -> st
 
 
 class _Store:
-    """Chunk files under ``root``, guarded by a manifest naming the sweep."""
+    """Chunk files under ``root``, guarded by a manifest naming the sweep.
+
+    Every chunk file found is checked against the digest in its name; a
+    damaged or misnamed one is deleted with one warning line (and recomputed).
+    """
+
+    _CHUNK = re.compile(r"^chunk-(\d{6})-([0-9a-f]{32})\.nc$")
 
     def __init__(self, root: Path, sweep_id: str, n_chunks: int):
-        from .runner import atomic_write
+        from .atomic import atomic_write, remove_dead_temporaries
+        from .notices import warn
 
         self.root, self._write = Path(root), atomic_write
         manifest = self.root / "manifest.json"
-        if manifest.exists():
-            stored = json.loads(manifest.read_text()).get("fingerprint")
-            if stored != sweep_id:
-                raise ValueError(f"{self.root} holds chunks of another sweep (fingerprint "
-                                 f"{stored}, this sweep {sweep_id}); use another store "
-                                 "directory or delete it")
-        elif self.root.exists() and any(self.root.glob("chunk-*.nc")):
+        stored = self._manifest(manifest, warn)
+        chunk_files = sorted(self.root.glob("chunk-*.nc")) if self.root.is_dir() else []
+        if stored is not None and stored != sweep_id:
+            raise ValueError(f"{self.root} holds chunks of another sweep (fingerprint "
+                             f"{stored}, this sweep {sweep_id}); use another store "
+                             "directory or delete it")
+        if stored is None and chunk_files:
             raise ValueError(f"{self.root} holds chunk files but no manifest; use another "
                              "store directory or delete it")
-        else:
+        if stored is None:
             self._write(manifest, json.dumps({"fingerprint": sweep_id,
                                               "n_chunks": n_chunks}).encode())
+        remove_dead_temporaries(self.root)
+        self._paths: dict[int, Path] = {}
+        for path in chunk_files:
+            match = self._CHUNK.match(path.name)
+            index = int(match[1]) if match else -1
+            if match and index < n_chunks and index not in self._paths and (
+                    _digest(path.read_bytes()) == match[2]):
+                self._paths[index] = path
+            else:
+                warn(f"discarding damaged sweep chunk {path}; recomputing it")
+                path.unlink(missing_ok=True)
+
+    def _manifest(self, manifest: Path, warn) -> str | None:
+        """The stored fingerprint; None (after removing its chunks) for a damaged manifest."""
+        if not manifest.exists():
+            return None
+        try:
+            return str(json.loads(manifest.read_bytes())["fingerprint"])
+        except (ValueError, KeyError, TypeError) as exc:
+            warn(f"discarding damaged sweep manifest {manifest} ({type(exc).__name__}); "
+                 "recomputing its chunks")
+            for path in self.root.glob("chunk-*.nc"):
+                path.unlink(missing_ok=True)
+            manifest.unlink()
+            return None
 
     def path(self, index: int) -> Path:
-        return self.root / f"chunk-{index:06d}.nc"
+        return self._paths[index]
 
     def has(self, index: int) -> bool:
-        return self.path(index).exists()
+        return index in self._paths
 
     def put(self, index: int, data: bytes) -> None:
-        self._write(self.path(index), data)
+        path = self.root / f"chunk-{index:06d}-{_digest(data)}.nc"
+        self._write(path, data)
+        self._paths[index] = path
+
+
+def _digest(data: bytes) -> str:
+    """The part of a chunk's SHA-256 that its file name carries."""
+    return hashlib.sha256(data).hexdigest()[:32]
 
 
 def _single_threaded_blas() -> None:
-    """Limit this process's BLAS and OpenMP pools to one thread (pool worker initializer)."""
+    """Limit this process's BLAS and OpenMP pools to one thread."""
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _exit_with(pid: int) -> None:
+    """Block until process ``pid`` has ended, then end this process."""
+    try:
+        fd = os.pidfd_open(pid)  # readable once the process has exited
+        select.select([fd], [], [])
+    except (AttributeError, OSError):  # no pidfd (or the process is gone): poll
+        while _alive(pid):
+            time.sleep(0.5)
+    os._exit(1)
+
+
+def _pool_worker_init(parent_pid: int) -> None:
+    """Pool worker initializer: single-threaded BLAS, and end with the sweep's process."""
+    _single_threaded_blas()
+    threading.Thread(target=_exit_with, args=(parent_pid,), daemon=True,
+                     name="arcsec-parent-watch").start()
 
 
 class _Deferred:
@@ -192,7 +275,7 @@ class _LocalPool:
 
     def _start(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(self.capacity, mp_context=self._context,
-                                   initializer=_single_threaded_blas)
+                                   initializer=_pool_worker_init, initargs=(os.getpid(),))
 
     def submit(self, fn, chunk) -> Future:
         return self._pool.submit(fn, chunk)
@@ -208,18 +291,28 @@ class _LocalPool:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
+class _NoWorkers(RuntimeError):
+    """The cluster has had no worker for the timeout."""
+
+
 class _Dask:
-    """A ``distributed.Client`` on an existing cluster; two tasks in flight per worker thread."""
+    """A ``distributed.Client`` on an existing cluster; two tasks in flight per worker thread.
+
+    Waiting stops with :class:`_NoWorkers` once the cluster has had no worker for
+    ``worker_timeout_s`` seconds.
+    """
 
     broken_errors: tuple = ()
 
-    def __init__(self, scheduler):
+    def __init__(self, scheduler, worker_timeout_s: float):
         if not scheduler:
             raise ValueError("the dask executor needs a scheduler address (--scheduler "
                              "tcp://HOST:PORT) or a cluster")
         from distributed import Client
 
-        self._client = Client(scheduler)
+        self.timeout_s = worker_timeout_s
+        self._client = Client(scheduler, timeout=f"{worker_timeout_s}s")
+        self.address = self._client.scheduler.address
         self.capacity = 2 * max(sum(self._client.nthreads().values()), 1)
 
     def submit(self, fn, chunk):
@@ -228,7 +321,20 @@ class _Dask:
     def wait_any(self, futures):
         from distributed import wait as dask_wait
 
-        return dask_wait(futures, return_when="FIRST_COMPLETED").done
+        poll_s = min(1.0, self.timeout_s / 4)
+        since = None
+        while True:
+            try:
+                return dask_wait(futures, timeout=poll_s, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                pass
+            if self._client.nthreads():
+                since = None
+            elif since is None:
+                since = time.monotonic()
+            elif time.monotonic() - since >= self.timeout_s:
+                raise _NoWorkers(f"no Dask worker at {self.address} for "
+                                 f"{self.timeout_s:g} s")
 
     def restart(self) -> None:
         """Dask reschedules lost tasks itself."""
@@ -245,11 +351,12 @@ def _outcome(fut):
         return exc
 
 
-def _backend(executor: str, scheduler, workers: int | None, fn: Callable):
+def _backend(executor: str, scheduler, workers: int | None, fn: Callable,
+             worker_timeout_s: float):
     if executor == "local":
         return _LocalPool(workers, fn.__module__)
     if executor == "dask":
-        return _Dask(scheduler)
+        return _Dask(scheduler, worker_timeout_s)
     if executor == "serial":
         return _Serial()
     raise ValueError(f"unknown executor '{executor}' (have: {', '.join(EXECUTORS)})")
@@ -257,12 +364,15 @@ def _backend(executor: str, scheduler, workers: int | None, fn: Callable):
 
 def run_chunks(fn: Callable[[Chunk], Any], chunks: Sequence[Chunk], *, executor: str = "local",
                scheduler=None, workers: int | None = None, store_dir: str | Path,
-               progress: bool = True, retries: int = 2, identity: str = "") -> list[Path]:
+               progress: bool = True, retries: int = 2, identity: str = "",
+               worker_timeout_s: float = DASK_WORKER_TIMEOUT_S) -> list[Path]:
     """Evaluate and store every chunk not yet in ``store_dir``; the chunk files in chunk order.
 
     ``workers`` sizes the local pool (default: one per core); ``scheduler`` is
     the Dask scheduler address or cluster; ``retries`` bounds the re-runs of a
-    failing chunk; ``identity`` enters the store fingerprint.
+    failing chunk; ``identity`` enters the store fingerprint; a Dask sweep
+    whose cluster has no worker for ``worker_timeout_s`` seconds raises
+    :class:`SweepStalled`.
     """
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
@@ -273,7 +383,7 @@ def run_chunks(fn: Callable[[Chunk], Any], chunks: Sequence[Chunk], *, executor:
     failure: ChunkFailed | None = None
     bar = tqdm(total=len(chunks), initial=len(chunks) - len(todo), desc="chunks",
                leave=False, disable=None if progress else True)
-    backend = _backend(executor, scheduler, workers, fn) if todo else None
+    backend = _backend(executor, scheduler, workers, fn, worker_timeout_s) if todo else None
 
     def failed(chunk: Chunk, exc: BaseException) -> None:
         nonlocal failure
@@ -313,6 +423,10 @@ def run_chunks(fn: Callable[[Chunk], Any], chunks: Sequence[Chunk], *, executor:
                     except Exception as exc:  # noqa: BLE001 - retried, then reported
                         failed(chunk, exc)
             refill()
+    except _NoWorkers as exc:
+        stored = sum(store.has(c.index) for c in chunks)
+        raise SweepStalled(f"{exc}; {stored} of {len(chunks)} chunks are stored in "
+                           f"{store.root}, rerun to resume") from None
     finally:
         limits.restore_original_limits()
         bar.close()

@@ -9,6 +9,16 @@ import pytest
 from plants.registry import PARAMS_DIR
 
 
+@pytest.fixture(scope="session", autouse=True)
+def hermetic_cache(tmp_path_factory):
+    """The session's result cache and sweep stores live under pytest's temporary folder
+    (session scope, so the shared ``outcomes`` run uses it too), never in the checkout
+    or the user's cache; CLI subprocesses inherit it."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ARCSEC_CACHE_DIR", str(tmp_path_factory.mktemp("arcsec-cache")))
+        yield
+
+
 @pytest.fixture
 def param_file(tmp_path):
     """Return ``make(name, edit)``: a copy of a built-in file with ``edit(text) -> text``."""

@@ -121,8 +121,8 @@ def test_resume_after_interruption(tmp_path):
     with pytest.raises(ChunkFailed, match="chunk 3"):
         run_chunks(logged, chunks, executor="serial", store_dir=tmp_path / "s", retries=0,
                    progress=False)
-    assert sorted(p.name for p in (tmp_path / "s").glob("chunk-*.nc")) == [
-        f"chunk-{i:06d}.nc" for i in range(3)]
+    assert sorted(p.name[:12] for p in (tmp_path / "s").glob("chunk-*.nc")) == [
+        f"chunk-{i:06d}" for i in range(3)]
     _marker(chunks[3], "fail").unlink()
     for f in tmp_path.glob("ran-*"):
         f.unlink()
@@ -161,7 +161,7 @@ def test_retries_are_bounded_and_other_chunks_kept(tmp_path):
                    progress=False)
     assert info.value.index == 0 and info.value.attempts == 3
     assert len(list(tmp_path.glob("ran-0-*"))) == 3
-    assert not (tmp_path / "s" / "chunk-000000.nc").exists()
+    assert not list((tmp_path / "s").glob("chunk-000000-*.nc"))
 
 
 def test_a_store_of_another_sweep_is_refused(tmp_path):
