@@ -299,8 +299,8 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
         raise ParamError(file, "meta.kind", "missing [meta] table with a 'kind'",
                          ", ".join(sorted(schemas)))
     kind = meta["kind"]
-    if kind not in schemas:
-        raise ParamError(file, "meta.kind", f"unknown kind '{kind}'" + _suggest(kind, schemas),
+    if not isinstance(kind, str) or kind not in schemas:
+        raise ParamError(file, "meta.kind", f"unknown kind '{kind}'" + _suggest(str(kind), schemas),
                          ", ".join(sorted(schemas)))
     schema = schemas[kind]
     entries: dict[str, object] = {}
