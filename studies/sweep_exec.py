@@ -15,7 +15,8 @@ go on, so the workers need no shared file system.
 
 * ``executor="local"``: a ``concurrent.futures.ProcessPoolExecutor`` (one
   process per core by default, forked from a fork server that has imported
-  ``fn``'s module); the workers end with the process that started them, even
+  ``fn``'s module; the workers are reused by every chunk and by later sweeps
+  of the same process); the workers end with the process that started them, even
   when it is killed with SIGKILL (each watches its pid);
 * ``executor="dask"``: ``distributed.Client(scheduler)`` on an existing
   cluster (an address such as ``tcp://HOST:PORT``, or a cluster object); the
@@ -253,32 +254,46 @@ class _Serial:
     def restart(self) -> None:
         """Nothing to restart."""
 
-    def close(self) -> None:
+    def close(self, idle: bool = True) -> None:
         """Nothing to release."""
 
 
+#: Pools kept for the life of this process, by (workers, preloaded module): later
+#: sweeps reuse the running workers instead of starting new ones.
+_POOLS: dict[tuple[int, str], ProcessPoolExecutor] = {}
+
+
 class _LocalPool:
-    """A process pool; a dead worker breaks it, and it is started afresh.
+    """A process pool, reused by every sweep of this process; a dead worker breaks it, and
+    it is started afresh.
 
     Workers fork from a fork server, a clean single-threaded process started
     once per session with ``preload`` (the chunk function's module) imported,
-    so later pools and restarts start in milliseconds.
+    so restarts take milliseconds; a sweep that ends normally leaves the pool
+    running for the next one.
     """
 
     broken_errors = (BrokenProcessPool,)
 
     def __init__(self, workers: int | None, preload: str):
         self.capacity = workers or os.cpu_count() or 1
+        self._key = (self.capacity, preload)
         self._context = get_context("forkserver")
         self._context.set_forkserver_preload([preload])
-        self._pool = self._start()
+        self._pool = _POOLS.get(self._key) or self._start()
 
     def _start(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(self.capacity, mp_context=self._context,
+        pool = ProcessPoolExecutor(self.capacity, mp_context=self._context,
                                    initializer=_pool_worker_init, initargs=(os.getpid(),))
+        _POOLS[self._key] = pool
+        return pool
 
     def submit(self, fn, chunk) -> Future:
-        return self._pool.submit(fn, chunk)
+        try:
+            return self._pool.submit(fn, chunk)
+        except BrokenProcessPool:  # broke while idle, between two sweeps
+            self.restart()
+            return self._pool.submit(fn, chunk)
 
     def wait_any(self, futures):
         return wait(futures, return_when=FIRST_COMPLETED).done
@@ -287,8 +302,11 @@ class _LocalPool:
         self._pool.shutdown(wait=True, cancel_futures=True)
         self._pool = self._start()
 
-    def close(self) -> None:
-        self._pool.shutdown(wait=True, cancel_futures=True)
+    def close(self, idle: bool = True) -> None:
+        """Keep an ``idle`` pool for the next sweep; shut down one with work left."""
+        if not idle:
+            _POOLS.pop(self._key, None)
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 class _NoWorkers(RuntimeError):
@@ -339,7 +357,7 @@ class _Dask:
     def restart(self) -> None:
         """Dask reschedules lost tasks itself."""
 
-    def close(self) -> None:
+    def close(self, idle: bool = True) -> None:
         self._client.close()
 
 
@@ -431,7 +449,7 @@ def run_chunks(fn: Callable[[Chunk], Any], chunks: Sequence[Chunk], *, executor:
         limits.restore_original_limits()
         bar.close()
         if backend is not None:
-            backend.close()
+            backend.close(idle=not running)
     if failure is not None:
         raise failure from failure.cause
     return [store.path(c.index) for c in chunks]

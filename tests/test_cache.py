@@ -93,6 +93,15 @@ def test_a_cached_result_writes_byte_identical_files(cache_here, study):
     assert all(Path(f).suffix in (".json", ".nc", ".svg") for f in files), files
 
 
+def test_the_report_page_of_a_cached_result_is_that_of_the_fresh_one(cache_here):
+    from reports.render import render_html
+
+    fresh = runner.run_named("crew-spectrum", use_cache=True)
+    hit = cache.load(cache.cache_key("crew-spectrum", fresh.result.config))
+    assert isinstance(next(iter(hit.figures.values())), str)  # the SVG text, no figure
+    assert render_html([runner.StudyOutcome("crew-spectrum", hit)]) == render_html([fresh])
+
+
 def test_a_pickle_in_the_cache_folder_is_never_loaded(cache_here, tmp_path):
     marker = tmp_path / "code-ran"
 
