@@ -316,22 +316,29 @@ class _NoWorkers(RuntimeError):
 class _Dask:
     """A ``distributed.Client`` on an existing cluster; two tasks in flight per worker thread.
 
+    The workers present import ``preload`` (the chunk function's module) on
+    connection, together, so no chunk waits for an import.
+
     Waiting stops with :class:`_NoWorkers` once the cluster has had no worker for
     ``worker_timeout_s`` seconds.
     """
 
     broken_errors: tuple = ()
 
-    def __init__(self, scheduler, worker_timeout_s: float):
+    def __init__(self, scheduler, worker_timeout_s: float, preload: str):
         if not scheduler:
             raise ValueError("the dask executor needs a scheduler address (--scheduler "
                              "tcp://HOST:PORT) or a cluster")
+        import importlib
+
         from distributed import Client
 
         self.timeout_s = worker_timeout_s
         self._client = Client(scheduler, timeout=f"{worker_timeout_s}s")
         self.address = self._client.scheduler.address
         self.capacity = 2 * max(sum(self._client.nthreads().values()), 1)
+        # every worker imports the chunk module now, all at once, not on its first chunk
+        self._client.run(importlib.import_module, preload)
 
     def submit(self, fn, chunk):
         return self._client.submit(fn, chunk, pure=False)
@@ -374,7 +381,7 @@ def _backend(executor: str, scheduler, workers: int | None, fn: Callable,
     if executor == "local":
         return _LocalPool(workers, fn.__module__)
     if executor == "dask":
-        return _Dask(scheduler, worker_timeout_s)
+        return _Dask(scheduler, worker_timeout_s, fn.__module__)
     if executor == "serial":
         return _Serial()
     raise ValueError(f"unknown executor '{executor}' (have: {', '.join(EXECUTORS)})")
