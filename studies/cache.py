@@ -9,9 +9,10 @@ a change to any input, to the code or to a library misses the cache.
 Entry: the folder ``<cache>/results/<key>/`` holding the files a run writes
 anyway, in formats that are parsed, never executed:
 
-* ``entry.json``: schema version, key, the result's fields (seed comparisons,
-  notes, config, table captions, figure names) and the SHA-256 of every
-  other file, plus a SHA-256 of its own body;
+* ``entry.json``: schema version, key, the result's fields (every field but
+  tables and figures as data: config, notes, seed comparisons...; table
+  captions, figure names) and the SHA-256 of every other file, plus a SHA-256
+  of its own body;
 * ``table-<name>.nc``: each table, typed and columnar (:mod:`studies.table_codec`);
 * ``figure-<name>.svg``: each figure's SVG text.
 
@@ -34,6 +35,7 @@ working directory), else the per-user cache folder (``platformdirs``, e.g.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import hashlib
 import importlib.metadata
@@ -157,6 +159,11 @@ def _canonical(body: dict) -> bytes:
     return json.dumps(body, sort_keys=True, allow_nan=False).encode()
 
 
+#: StudyResult fields stored as files or rebuilt objects; the others go into entry.json as
+#: they are (JSON data: text, numbers, lists, tuples, dicts).
+_STRUCTURED = ("tables", "figures", "comparisons")
+
+
 def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
     """The files of the cache entry of ``result`` (file name -> bytes)."""
     from .figures import figure_svg
@@ -170,12 +177,11 @@ def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
     for name, fig in result.figures.items():
         figures[name] = f"figure-{len(figures)}.svg"
         files[figures[name]] = figure_svg(fig).encode()
+    scalars = {f.name: getattr(result, f.name) for f in dataclasses.fields(StudyResult)
+               if f.name not in _STRUCTURED}
     body = _tagged({
-        "schema": SCHEMA, "key": key, "name": result.name, "title": result.title,
-        "reproduces": list(result.reproduces), "config": result.config,
-        "purpose": result.purpose, "notes": list(result.notes),
-        "comparisons": [{f: getattr(c, f) for f in SeedComparison.__dataclass_fields__}
-                        for c in result.comparisons],
+        "schema": SCHEMA, "key": key, "result": scalars,
+        "comparisons": [dataclasses.asdict(c) for c in result.comparisons],
         "tables": [[name, caption, tables[name]]
                    for name, (caption, _) in result.tables.items()],
         "figures": [[name, file] for name, file in figures.items()],
@@ -207,8 +213,7 @@ def decode_entry(key: str, folder: Path) -> StudyResult:
         if _sha(data[name]) != digest:
             raise ValueError(f"{name}: digest mismatch")
     body = _untagged(body)
-    result = StudyResult(body["name"], body["title"], tuple(body["reproduces"]),
-                         body["config"], purpose=body["purpose"], notes=list(body["notes"]))
+    result = StudyResult(**body["result"])
     result.comparisons = [SeedComparison(**c) for c in body["comparisons"]]
     for name, caption, file in body["tables"]:
         result.add_table(name, caption, decode_table(data[file]))
