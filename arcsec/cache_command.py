@@ -1,4 +1,6 @@
-"""``arcsec cache info|clear``: show or empty the result cache (:mod:`studies.cache`).
+"""``arcsec cache info|clear``: show or empty the result cache.
+
+The cache is :mod:`arcsec.studies.framework.cache`.
 
 ``info`` prints the cache folder, its number of cached study results and sweep
 stores and its size; with ``--json`` the same as one JSON object
@@ -13,7 +15,7 @@ import sys
 
 
 def _run(args) -> int:
-    from studies import cache
+    from arcsec.studies.framework import cache
 
     if args.action == "info":
         info = cache.info()

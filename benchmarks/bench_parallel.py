@@ -20,9 +20,9 @@ import os
 import tempfile
 import time
 
-from studies import payload_sensitivity as ps
-from studies.payload_metrics import evaluate_chunk
-from studies.sweep_exec import run_chunks
+from arcsec.studies.framework.sweep_exec import run_chunks
+from arcsec.studies.ips import payload_sensitivity as ps
+from arcsec.studies.ips.payload_metrics import evaluate_chunk
 
 SWEEP = ps.Config(n_per_option=24, chunk_size=2)
 WORKERS = 2

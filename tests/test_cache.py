@@ -16,11 +16,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from plants.params import ParamError
-from plants.registry import PARAMS_DIR, replacing_params
-from studies import cache, payload_sensitivity, runner
-from studies.figures import figure_svg
-from studies.table_codec import UnsupportedTable, decode_table, encode_table
+from arcsec.plants.params import ParamError
+from arcsec.plants.registry import PARAMS_DIR, replacing_params
+from arcsec.studies.framework import cache, runner
+from arcsec.studies.framework.figures import figure_svg
+from arcsec.studies.framework.table_codec import UnsupportedTable, decode_table, encode_table
+from arcsec.studies.ips import payload_sensitivity
 
 
 @pytest.fixture
@@ -94,7 +95,7 @@ def test_a_cached_result_writes_byte_identical_files(cache_here, study):
 
 
 def test_the_report_page_of_a_cached_result_is_that_of_the_fresh_one(cache_here):
-    from reports.render import render_html
+    from arcsec.reports.render import render_html
 
     fresh = runner.run_named("crew-spectrum", use_cache=True)
     hit = cache.load(cache.cache_key("crew-spectrum", fresh.result.config))

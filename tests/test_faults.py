@@ -32,8 +32,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from studies import cache
-from studies.sweep_exec import ChunkFailed, SweepStalled, make_chunks, run_chunks
+from arcsec.studies.framework import cache
+from arcsec.studies.framework.sweep_exec import ChunkFailed, SweepStalled, make_chunks, run_chunks
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDY = "crew-spectrum"
@@ -144,7 +144,7 @@ def _write_phase_s(tmp_path: Path, reference) -> float:
 def _rerun_in_process(out: Path, cache_dir: Path, monkeypatch) -> None:
     """``arcsec run STUDY`` in this process (no results kept from earlier runs)."""
     from arcsec.cli import main
-    from studies import runner
+    from arcsec.studies.framework import runner
 
     monkeypatch.setattr(runner, "_SESSION", {})
     monkeypatch.setenv("ARCSEC_CACHE_DIR", str(cache_dir))
@@ -257,8 +257,8 @@ def _when_stored(store: Path, count: int, action, timeout_s: float = TIMEOUT_S):
 
 def test_killing_a_dask_worker_mid_sweep_loses_nothing(tmp_path):
     distributed = pytest.importorskip("distributed")
-    from studies import payload_sensitivity as ps
-    from studies.payload_metrics import evaluate_chunk
+    from arcsec.studies.ips import payload_sensitivity as ps
+    from arcsec.studies.ips.payload_metrics import evaluate_chunk
 
     chunks = ps.sweep_chunks(ps.Config(n_per_option=4, chunk_size=1))
     local = run_chunks(evaluate_chunk, chunks, executor="local", workers=2,
@@ -316,7 +316,7 @@ def test_a_dask_sweep_without_workers_stops_with_one_line_and_resumes(tmp_path):
 POOL_SWEEP = """
 import sys, time
 import xarray as xr
-from studies.sweep_exec import make_chunks, run_chunks
+from arcsec.studies.framework.sweep_exec import make_chunks, run_chunks
 
 def slow(chunk):
     time.sleep(0.5)

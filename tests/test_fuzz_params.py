@@ -32,7 +32,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from plants.registry import PARAMS_DIR, PLANTS
+from arcsec.plants.registry import PARAMS_DIR, PLANTS
 
 FILES = sorted(p.name for p in PARAMS_DIR.glob("*.toml"))
 #: The plant that reads each built-in file (None: read by studies only).

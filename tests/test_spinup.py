@@ -16,7 +16,18 @@ import scipy.integrate
 from conftest import study_result
 from matplotlib.figure import Figure
 
-from design.spinup import (
+from arcsec.design.timeresponse import simulate_foh
+from arcsec.plants.spinning.body import (
+    BurningMotorBody,
+    SpinUpTorque,
+    SymmetricBody,
+    ThrustLoad,
+    inertial_attitude,
+    linear_plant,
+    simulate,
+    wobbling_start,
+)
+from arcsec.plants.spinning.spinup import (
     DampedElement,
     ThrustPhase,
     YoYo,
@@ -35,19 +46,8 @@ from design.spinup import (
     wobble_energy_slope,
     zero_spin_burn,
 )
-from design.timeresponse import simulate_foh
-from plants.spinning_body import (
-    BurningMotorBody,
-    SpinUpTorque,
-    SymmetricBody,
-    ThrustLoad,
-    inertial_attitude,
-    linear_plant,
-    simulate,
-    wobbling_start,
-)
-from studies import spinup_errors as study
-from studies.base import DEVIATES, REPRODUCED
+from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.spinup import spinup_errors as study
 
 
 def _quad(f, a, b):
@@ -501,7 +501,8 @@ def test_study_shape(result):
         assert len(frame) > 0, key
         assert any(u in caption for u in ("rad", "deg", "s)", "kg")), key
     assert set(result.figures) == {"ranger_k", "apollo_dispersion"}
-    assert all(isinstance(f, Figure) for f in result.figures.values())
+    # a result served by the cache carries its figures as SVG text
+    assert all(isinstance(f, Figure | str) for f in result.figures.values())
     assert result.to_json()["name"] == "spinup-errors"
 
 
@@ -519,6 +520,16 @@ def test_study_checks_against_nonlinear(result):
     assert values["attitude error at start of measurement, worst case"] == pytest.approx(
         values["leveling residual at release"]
         + values["spin-up axis excursion: momentum tilt + |beta|"])
+
+
+def test_capsule_budget_uses_the_leveling_design(result, outcomes):
+    """The leveling residual is what the leveling study's design holds, not the seed's claim."""
+    config = study.Config()
+    sims = study_result(outcomes, "leveling-mechanism").tables["simulations"][1]
+    row = sims[(sims.option == config.leveling_option) & (sims.case == config.leveling_case)]
+    _, capsule = result.tables["capsule_budget"]
+    values = dict(zip(capsule["term"], capsule["value"], strict=True))
+    assert values["leveling residual at release"] == float(row.iloc[0].peak_theta_c_deg)
 
 
 def test_error_plan_is_chronological_with_rules(result):
