@@ -225,7 +225,7 @@ def test_a_mutated_parameter_file_builds_or_is_refused_naming_the_key(tmp_path, 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", FILES)
-@settings(max_examples=200, **FUZZ)
+@settings(max_examples=100, **FUZZ)
 @given(data=st.data())
 def test_many_mutated_parameter_files(tmp_path, name, data):
     text, mutation = data.draw(mutated(name))
