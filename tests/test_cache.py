@@ -65,6 +65,19 @@ def test_every_column_kind_round_trips_exactly():
         assert [repr(x) for x in a] == [repr(x) for x in b], column
 
 
+@pytest.mark.parametrize("index", [
+    pd.Index(["a", "b", "c"], name="row"),
+    pd.MultiIndex.from_tuples([("x", 1), ("x", 2), ("y", 1)], names=["option", "case"]),
+    pd.RangeIndex(5, 8),
+    pd.Index([0.5, 1.0, 2.0]),
+])
+def test_a_table_index_round_trips(index):
+    frame = pd.DataFrame({"v": [1.0, 2.0, 3.0], "w": ["p", "q", "r"]}, index=index)
+    back = decode_table(encode_table(frame))
+    assert back.index.equals(frame.index) and list(back.index.names) == list(frame.index.names)
+    assert back.equals(frame)
+
+
 def test_an_empty_table_round_trips():
     frame = pd.DataFrame({"a": pd.Series([], dtype=float), "b": pd.Series([], dtype="str")})
     back = decode_table(encode_table(frame))

@@ -10,8 +10,9 @@ its name and pandas dtype in the attributes ``column_name`` (JSON) and
   one JSON document per cell, ``[tag, value]`` with tag ``s`` (str), ``i``
   (int), ``f`` (float, by ``repr``), ``b`` (bool) or ``n`` (missing).
 
-Decoding gives back the same columns, dtypes and values (the index is not
-kept: no output of a study uses it). Anything else (dates, categories,
+An index other than the default ``0..n-1`` is stored as leading columns
+(attributes ``index_levels`` and ``index_names``). Decoding gives back the
+same index, columns, dtypes and values. Anything else (dates, categories,
 complex numbers, nested containers) raises :class:`UnsupportedTable`.
 Decoding reads data only; nothing in the file is evaluated.
 """
@@ -58,10 +59,24 @@ def _uncell(text: str):
     raise ValueError(f"unknown cell tag {tag!r}")
 
 
+def _default_index(index: pd.Index) -> bool:
+    return (isinstance(index, pd.RangeIndex) and index.start == 0 and index.step == 1
+            and index.name is None)
+
+
 def encode_table(frame: pd.DataFrame) -> bytes:
     """The table as netCDF 3 bytes (scipy engine)."""
     import xarray as xr
 
+    levels = 0 if _default_index(frame.index) else frame.index.nlevels
+    index_names = list(frame.index.names)
+    if levels:  # the index levels become the leading columns
+        frame = pd.concat([frame.index.to_frame(index=False), frame.reset_index(drop=True)],
+                          axis=1)
+    try:
+        index_names = json.dumps(index_names)
+    except TypeError as exc:
+        raise UnsupportedTable(f"index names {index_names!r}") from exc
     variables = {}
     for i, column in enumerate(frame.columns):
         series = frame.iloc[:, i]
@@ -80,7 +95,8 @@ def encode_table(frame: pd.DataFrame) -> bytes:
         else:
             raise UnsupportedTable(f"column {column!r} of dtype {dtype}")
         variables[f"c{i}"] = ("row", values, {"column_name": name, "pandas_dtype": dtype})
-    ds = xr.Dataset(variables, attrs={"columns": len(frame.columns), "rows": len(frame)})
+    ds = xr.Dataset(variables, attrs={"columns": len(frame.columns), "rows": len(frame),
+                                      "index_levels": levels, "index_names": index_names})
     return bytes(ds.to_netcdf(engine="scipy"))
 
 
@@ -110,4 +126,11 @@ def decode_table(data: bytes) -> pd.DataFrame:
     frame = pd.concat(series, axis=1, ignore_index=True) if series else pd.DataFrame(
         index=range(rows))
     frame.columns = names
+    levels = int(ds.attrs["index_levels"])
+    if levels:
+        index_names = json.loads(ds.attrs["index_names"])
+        index = frame.iloc[:, :levels]
+        frame = frame.iloc[:, levels:]
+        frame.index = (pd.Index(index.iloc[:, 0]) if levels == 1
+                       else pd.MultiIndex.from_frame(index)).set_names(index_names)
     return frame
