@@ -15,11 +15,12 @@ from arcsec.plants.registry import PARAMS_DIR
 
 @pytest.fixture(scope="session", autouse=True)
 def hermetic_cache(tmp_path_factory):
-    """The session's result cache and sweep stores live under pytest's temporary folder
-    (session scope, so the shared ``outcomes`` run uses it too), never in the checkout
-    or the user's cache; CLI subprocesses inherit it."""
+    """The session's result cache and sweep stores, and hypothesis's example database,
+    live under pytest's temporary folder (session scope, so the shared ``outcomes`` run
+    uses it too), never in the checkout or the user's cache; CLI subprocesses inherit it."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("ARCSEC_CACHE_DIR", str(tmp_path_factory.mktemp("arcsec-cache")))
+        mp.setenv("HYPOTHESIS_STORAGE_DIRECTORY", str(tmp_path_factory.mktemp("hypothesis")))
         yield
 
 
