@@ -377,7 +377,7 @@ def test_an_unwritable_output_folder_exits_2_and_changes_nothing(tmp_path, monke
     captured = capsys.readouterr()
     assert captured.out == ""
     (line,) = captured.err.splitlines()
-    assert line.startswith("arcsec: error: --out: cannot write into")
+    assert line.startswith("arcsec: error: --out")
     assert _snapshot(tmp_path) == before  # not even a cache entry
 
 

@@ -175,6 +175,7 @@ def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
 
     check_study_names([name])
     folder = check_out_dir(out_dir)
+    cache.cache_dir()  # an empty ARCSEC_CACHE_DIR is refused before the study runs
     sets = {**sets, **checked_options(name, options or {})}
     check_config(apply_sets(STUDIES[name].Config(), sets))
     if params is not None and not params.strip():
