@@ -5,12 +5,12 @@ unit, the magnitude (10^-400 to 10^400), NaN or infinity, the type (bool,
 text, bare unit, list, table, integer), the array length, a deleted entry,
 field or section, or an added key. The mutated file goes to
 ``arcsec plant NAME --params FILE --json`` (``arcsec run crew-spectrum
---params FILE`` for calibration.toml, which no plant reads), called as the
+--params FILE --json`` for calibration.toml, which no plant reads), called as the
 command line calls it. Every outcome is one of
 
 * exit 0 with the JSON contract and finite poles (a valid model), or
 * exit 2 with one line on stderr, ``arcsec: error: ...``, naming the file
-  and a key, and nothing on stdout;
+  and a key, and the same error as one JSON object on stdout (``--json``);
 
 anything else (another exit code, an exception escaping, a second line, an
 unnamed key) fails. The default run tries a bounded number of examples per
@@ -191,7 +191,8 @@ def check_mutated_file(name: str, text: str, mutation: Mutation, tmp_path) -> No
     path.write_text(text)
     plant = PLANT_OF[name]
     args = (["plant", plant, "--params", str(path), "--json"] if plant else
-            ["run", "crew-spectrum", "--params", str(path), "--out", str(tmp_path / "out")])
+            ["run", "crew-spectrum", "--params", str(path), "--out", str(tmp_path / "out"),
+             "--json"])
     code, out, err = _cli(args)
     event(f"{name}: {mutation.kind} -> exit {code}")
     assert code in (0, 2), f"exit {code}\n{err}"
@@ -203,8 +204,9 @@ def check_mutated_file(name: str, text: str, mutation: Mutation, tmp_path) -> No
         return
     lines = err.splitlines()
     assert len(lines) == 1 and lines[0].startswith("arcsec: error: "), err
-    assert out == ""
-    assert str(path) in lines[0], lines[0]
+    error = json.loads(out)  # --json: the error as one object on stdout too
+    assert set(error) == {"error", "file", "key", "allowed"}, error
+    assert str(path) in lines[0] and error["file"] == str(path), lines[0]
     message = lines[0][len("arcsec: error: "):]
     assert any(re.search(rf"\b{re.escape(n)}\b", message) for n in mutation.names), (
         f"{mutation}: {lines[0]}")
