@@ -105,6 +105,16 @@ def _entries_intact(cache_dir: Path) -> None:
 
 # --- SIGKILL during the writes ----------------------------------------------------------------
 
+def _await_first_write(proc: subprocess.Popen) -> None:
+    """Read the slowed run's stderr (status lines) up to its first write."""
+    seen = []
+    for line in proc.stderr:
+        if line == "WRITING\n":
+            return
+        seen.append(line)
+    raise AssertionError("the run exited before writing:\n" + "".join(seen))
+
+
 def _kill_during_writes(delay_s: float, out: Path, cache_dir: Path, cwd: Path) -> bool:
     """Start the slowed run, SIGKILL it ``delay_s`` after its first write; whether it was
     still running when killed."""
@@ -113,8 +123,7 @@ def _kill_during_writes(delay_s: float, out: Path, cache_dir: Path, cwd: Path) -
     proc = subprocess.Popen([sys.executable, str(script), "run", STUDY, "--out", str(out)],
                             cwd=cwd, env=_env(cache_dir), stderr=subprocess.PIPE, text=True)
     try:
-        line = proc.stderr.readline()
-        assert line == "WRITING\n", line + proc.stderr.read()
+        _await_first_write(proc)
         time.sleep(delay_s)
         running = proc.poll() is None
         proc.send_signal(signal.SIGKILL)
@@ -133,7 +142,7 @@ def _write_phase_s(tmp_path: Path, reference) -> float:
                              str(tmp_path / "timed-out")], cwd=tmp_path,
                             env=_env(tmp_path / "timed-cache"), stderr=subprocess.PIPE,
                             text=True)
-    assert proc.stderr.readline() == "WRITING\n"
+    _await_first_write(proc)
     start = time.perf_counter()
     assert proc.wait(timeout=TIMEOUT_S) == 0, proc.stderr.read()
     proc.stderr.close()
