@@ -27,7 +27,7 @@ import json
 import os
 import sys
 
-from arcsec import __version__
+from arcsec import __version__, cache_command
 from arcsec.hints import did_you_mean
 from arcsec.studies.framework.console import Parser, input_error, key_value_pairs, printable
 
@@ -294,6 +294,7 @@ def build_parser(json_errors: bool = False) -> argparse.ArgumentParser:
     from .size_command import register
 
     register(sub)
+    cache_command.add_parser(sub)
     for p in (parser, *sub.choices.values()):
         p.json_errors = json_errors
     return parser

@@ -13,6 +13,17 @@ import pytest
 from arcsec.plants.registry import PARAMS_DIR
 
 
+@pytest.fixture(scope="session", autouse=True)
+def hermetic_cache(tmp_path_factory):
+    """The session's result cache and sweep stores, and hypothesis's example database,
+    live under pytest's temporary folder (session scope, so the shared ``outcomes`` run
+    uses it too), never in the checkout or the user's cache; CLI subprocesses inherit it."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("ARCSEC_CACHE_DIR", str(tmp_path_factory.mktemp("arcsec-cache")))
+        mp.setenv("HYPOTHESIS_STORAGE_DIRECTORY", str(tmp_path_factory.mktemp("hypothesis")))
+        yield
+
+
 @pytest.fixture
 def param_file(tmp_path):
     """Return ``make(name, edit)``: a copy of a built-in file with ``edit(text) -> text``."""

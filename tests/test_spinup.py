@@ -501,7 +501,8 @@ def test_study_shape(result):
         assert len(frame) > 0, key
         assert any(u in caption for u in ("rad", "deg", "s)", "kg")), key
     assert set(result.figures) == {"ranger_k", "apollo_dispersion"}
-    assert all(isinstance(f, Figure) for f in result.figures.values())
+    # a result served by the cache carries its figures as SVG text
+    assert all(isinstance(f, Figure | str) for f in result.figures.values())
     assert result.to_json()["name"] == "spinup-errors"
 
 

@@ -4,7 +4,7 @@
 error that stopped the study (so one failure does not sink a report).
 ``write_outcome`` writes ``<out>/<study>/result.json``, one CSV per table and
 one SVG per figure, each through a temporary file and a rename. The CLI runs
-with the on-disk cache (:mod:`studies.cache`); tests run without it.
+with the on-disk cache (:mod:`arcsec.studies.framework.cache`); tests run without it.
 
 A study that summarises others (``ips-trade``) reads their results through
 :func:`result_of`. Each successful result is also kept for the life of the
@@ -175,6 +175,7 @@ def run_and_print(name: str, sets: dict[str, str], out_dir: str | Path,
 
     check_study_names([name])
     folder = check_out_dir(out_dir)
+    cache.cache_dir()  # an empty ARCSEC_CACHE_DIR is refused before the study runs
     sets = {**sets, **checked_options(name, options or {})}
     check_config(apply_sets(STUDIES[name].Config(), sets))
     if params is not None and not params.strip():
@@ -279,11 +280,16 @@ def check_config(config) -> None:
 
 
 def write_outcome(outcome: StudyOutcome, out_dir: Path) -> Path:
+    """Write ``<out_dir>/<study>/`` atomically: its tables (CSV), figures (SVG), then
+    ``result.json`` (so a new result.json means its tables are in place)."""
     folder = Path(out_dir) / outcome.name
-    atomic_write(folder / "result.json", outcome_json(outcome).encode())
+    files = {}
     if outcome.result is not None:
         for key, (_, frame) in outcome.result.tables.items():
-            atomic_write(folder / f"{key}.csv", frame.to_csv(index=False).encode())
+            files[f"{key}.csv"] = frame.to_csv(index=False).encode()
         for key, fig in outcome.result.figures.items():
-            atomic_write(folder / f"{key}.svg", figure_svg(fig).encode())
+            files[f"{key}.svg"] = figure_svg(fig).encode()
+    files["result.json"] = outcome_json(outcome).encode()
+    for name, data in files.items():
+        atomic_write(folder / name, data)
     return folder / "result.json"
