@@ -200,7 +200,8 @@ def test_a_valid_bandwidth_runs_without_a_failed_seed_comparison(capsys, tmp_pat
     assert main(["run", "gain-functions", "--set", "bandwidth_hz=1.0",
                  "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "seed comparisons: 1 reproduced" in out  # H11 only: Table 2-5 is for 2 Hz
+    # H11 only (a derived reference): Table 2-5 holds 2 Hz gains, so no row is compared
+    assert "seed comparisons: 1 derived reference" in out
 
 
 def test_unknown_study_suggests_the_nearest(capsys):
