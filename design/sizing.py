@@ -92,11 +92,20 @@ METHOD = ("least stiffness over bandwidth, ties to the least bandwidth: least ba
 class Disturbance:
     """A force profile on three named plant inputs; the error is the norm of ``error_outputs``.
 
-    ``profile`` is a piecewise-linear force profile as
-    :func:`design.timeresponse.simulate_profile` takes it (``breakpoints()``,
-    ``force(t)``, ``direction``, ``start_s``; e.g. the IPS crew-motion
-    profile). ``t_end_s`` and ``dt_s`` (s) set the simulated record; the error
-    outputs are in rad.
+    Attributes
+    ----------
+    profile : object
+        A piecewise-linear force profile (N) as
+        :func:`design.timeresponse.simulate_profile` takes it (``breakpoints()``,
+        ``force(t)``, ``direction``, ``start_s``; e.g. the IPS crew-motion profile).
+    inputs : tuple of 3 str
+        The plant inputs the force drives, along ``profile.direction``.
+    error_outputs : tuple of str
+        The plant outputs (rad) whose Euclidean norm is the pointing error.
+    t_end_s : float
+        Length of the simulated record, s.
+    dt_s : float
+        Step of the simulated record, s.
     """
 
     profile: object
@@ -108,7 +117,18 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class Requirement:
-    """Bound ``limit_rad`` on the error's ``metric``: "peak", or "rpe" over ``window_s`` (s)."""
+    """Bound ``limit_rad`` on the error's ``metric``: "peak", or "rpe" over ``window_s`` (s).
+
+    Attributes
+    ----------
+    limit_rad : float
+        The bound on the metric, rad (> 0; ``ValueError`` otherwise).
+    metric : str
+        ``"peak"`` (largest error norm) or ``"rpe"`` (relative pointing error,
+        :mod:`design.metrics`); another value raises ``ValueError``.
+    window_s : float
+        The RPE window, s (used by ``"rpe"`` only).
+    """
 
     limit_rad: float
     metric: str = "peak"
@@ -121,19 +141,52 @@ class Requirement:
             raise ValueError(f"the requirement must be > 0 rad, got {self.limit_rad}")
 
     def value(self, t: np.ndarray, e: np.ndarray) -> float:
-        """The metric (rad) of the error record ``e`` (N, k) on ``t`` (s)."""
+        """The metric (rad) of the error record ``e`` (N, k) on ``t`` (s).
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            Sample times, shape (N,), s.
+        e : numpy.ndarray
+            Error components, shape (N, k), rad; the error is their Euclidean norm per row.
+
+        Returns
+        -------
+        float
+            The peak norm or the RPE over ``window_s``, rad.
+        """
         if self.metric == "peak":
             return float(np.max(np.linalg.norm(e, axis=1)))
         return pointing_metrics(t, e, self.window_s).rpe_rad
 
     def describe(self) -> str:
+        """The requirement in words, e.g. ``"1 arcsec rpe over 10 s"``.
+
+        Returns
+        -------
+        str
+            The limit in arcsec, the metric and (RPE) the window in s.
+        """
         text = f"{self.limit_rad / RAD_PER_ARCSEC:g} arcsec {self.metric}"
         return text + (f" over {self.window_s:g} s" if self.metric == "rpe" else "")
 
 
 @dataclass(frozen=True)
 class MarginFloors:
-    """Margin floors (dB, deg, disk alpha) and the loop-break points they apply to."""
+    """Margin floors (dB, deg, disk alpha) and the loop-break points they apply to.
+
+    Attributes
+    ----------
+    gain_margin_db : float
+        Least two-sided gain margin, dB.
+    phase_margin_deg : float
+        Least phase margin, deg.
+    disk_margin : float
+        Least balanced disk margin ``alpha`` (dimensionless).
+    break_points : tuple of str
+        Where each channel is broken: ``"actuator"`` (its actuator input) and/or
+        ``"sensor"`` (its sensor output).
+    """
 
     gain_margin_db: float = 6.0
     phase_margin_deg: float = 30.0
@@ -145,8 +198,28 @@ class MarginFloors:
 class SizingProblem:
     """What to size: the design builder, disturbance, requirement, search ranges and floors.
 
-    ``stiffness_range`` is None when no compliant interface is sized (``build``
-    then ignores p). ``floors`` None checks no margin.
+    Attributes
+    ----------
+    build : callable
+        ``build(bandwidth_hz, p) -> (plant, loop)``: the plant
+        (``control.StateSpace`` with named signals) and the
+        :class:`design.loops.PointingLoop` of a design at loop bandwidth
+        ``bandwidth_hz`` (Hz) and dimensionless interface stiffness factor ``p``.
+    disturbance : Disturbance
+        The force profile and the error outputs.
+    requirement : Requirement
+        The bound on the error.
+    bandwidth_range_hz : tuple of 2 float
+        The loop bandwidths searched, Hz.
+    stiffness_range : tuple of 2 float or None
+        The stiffness factors ``p`` searched (dimensionless); None when no
+        compliant interface is sized (``build`` then ignores p).
+    floors : MarginFloors or None
+        The margin floors; None checks no margin.
+    n_grid : int
+        Samples of each search's geometric sweep.
+    rtol : float
+        Relative width to which each search is refined (dimensionless).
     """
 
     build: Builder
@@ -160,12 +233,26 @@ class SizingProblem:
 
     @property
     def stiff_end(self) -> float:
+        """The stiffest factor searched (the top of ``stiffness_range``; 1 when none)."""
         return self.stiffness_range[1] if self.stiffness_range else 1.0
 
 
 @dataclass(frozen=True)
 class Margins:
-    """Worst margins over every channel and break point; ``rows`` one dict per loop break."""
+    """Worst margins over every channel and break point; ``rows`` one dict per loop break.
+
+    Attributes
+    ----------
+    gain_margin_db : float
+        Least two-sided gain margin over the loop breaks, dB.
+    phase_margin_deg : float
+        Least phase margin over the loop breaks, deg.
+    disk_margin : float
+        Least balanced disk margin ``alpha`` over the loop breaks (dimensionless).
+    rows : tuple of dict
+        One per loop break: ``break_point``, ``channel`` (the signal broken) and
+        its ``gain_margin_db`` (dB), ``phase_margin_deg`` (deg) and ``disk_margin``.
+    """
 
     gain_margin_db: float
     phase_margin_deg: float
@@ -173,7 +260,18 @@ class Margins:
     rows: tuple[dict, ...]
 
     def failed(self, floors: MarginFloors) -> str | None:
-        """The first floor that does not hold, or None."""
+        """The first floor that does not hold, or None.
+
+        Parameters
+        ----------
+        floors : MarginFloors
+            The floors (dB, deg, alpha), checked in that order.
+
+        Returns
+        -------
+        str or None
+            ``"gain margin"``, ``"phase margin"`` or ``"disk margin"``; None when all hold.
+        """
         if not self.gain_margin_db >= floors.gain_margin_db:
             return GAIN
         if not self.phase_margin_deg >= floors.phase_margin_deg:
@@ -183,6 +281,14 @@ class Margins:
         return None
 
     def to_dict(self) -> dict:
+        """The margins as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            ``gain_margin_db`` (dB), ``phase_margin_deg`` (deg), ``disk_margin`` and
+            ``loop_breaks`` (the ``rows``).
+        """
         return {"gain_margin_db": self.gain_margin_db, "phase_margin_deg": self.phase_margin_deg,
                 "disk_margin": self.disk_margin, "loop_breaks": list(self.rows)}
 
@@ -243,12 +349,26 @@ def margins_of(plant: control.StateSpace, loop: PointingLoop,
                full: bool = True) -> Margins:
     """Loop-at-a-time margins of every channel at every break point (dB, deg, alpha).
 
-    ``full``: :func:`design.margins.loop_margins` per loop break (the reported
-    margins); otherwise the search's fast path, :func:`_grid_margins`, at the
-    actuator break only: a channel broken at its sensor output, the others
-    closed, has the same scalar loop transfer as at its actuator input (the
-    same loop read at another point; ``tests/test_sizing.py`` checks it), so
-    the search does not compute it twice.
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The plant, with named inputs and outputs.
+    loop : PointingLoop
+        The loop channels closed around it.
+    break_points : sequence of str
+        ``"actuator"`` and/or ``"sensor"``, as :attr:`MarginFloors.break_points`.
+    full : bool
+        True: :func:`design.margins.loop_margins` per loop break (the reported
+        margins). False: the search's fast path, :func:`_grid_margins`, at the
+        first break point only: a channel broken at its sensor output, the others
+        closed, has the same scalar loop transfer as at its actuator input (the
+        same loop read at another point; ``tests/test_sizing.py`` checks it), so
+        the search does not compute it twice.
+
+    Returns
+    -------
+    Margins
+        The worst margins (dB, deg, alpha) and one row per loop break.
     """
     n_free = free_eigenvalue_count(plant, loop)
     rows = []
@@ -272,7 +392,24 @@ def margins_of(plant: control.StateSpace, loop: PointingLoop,
 
 @dataclass(frozen=True)
 class Evaluation:
-    """One design: stability, error (rad; inf if unstable), margins if checked, first failure."""
+    """One design: stability, error (rad; inf if unstable), margins if checked, first failure.
+
+    Attributes
+    ----------
+    bandwidth_hz : float
+        Loop bandwidth, Hz.
+    stiffness : float
+        Interface stiffness factor ``p`` (dimensionless).
+    abscissa_per_s : float
+        Spectral abscissa of the closed loop (free eigenvalues discounted), 1/s.
+    error_rad : float
+        The requirement's metric of the error, rad; inf when unstable.
+    margins : Margins or None
+        The margins, when checked (stable, requirement met, floors set).
+    failed : str or None
+        The first constraint that fails (``"stability"``, ``"requirement"``, a
+        margin name), None when feasible.
+    """
 
     bandwidth_hz: float
     stiffness: float
@@ -283,14 +420,25 @@ class Evaluation:
 
     @property
     def feasible(self) -> bool:
+        """True when no constraint checked fails."""
         return self.failed is None
 
     def slack(self, problem: SizingProblem) -> float:
         """Signed distance to the constraints checked: >= 0 feasible, < 0 not.
 
-        Unstable: -1 less the abscissa (1/s); requirement: ``log(limit/error)``;
-        margins: the smallest of ``(gm - floor)/6 dB``, ``(pm - floor)/30 deg``
-        and ``(alpha - floor)/0.5``. Continuous where one constraint decides.
+        Continuous where one constraint decides.
+
+        Parameters
+        ----------
+        problem : SizingProblem
+            The problem evaluated (its requirement and floors).
+
+        Returns
+        -------
+        float
+            Dimensionless. Unstable: -1 less the abscissa (in 1/s, capped at 1e6);
+            requirement: ``log(limit/error)``; margins: the smallest of
+            ``(gm - floor)/6 dB``, ``(pm - floor)/30 deg`` and ``(alpha - floor)/0.5``.
         """
         if self.failed == STABILITY:
             return -1.0 - min(self.abscissa_per_s, 1e6)
@@ -307,8 +455,24 @@ def evaluate(problem: SizingProblem, bandwidth_hz: float, stiffness: float,
              with_margins: bool = True, full: bool = False) -> Evaluation:
     """Stability, requirement and (when ``with_margins`` and floors are set) margins of a design.
 
-    ``full`` computes the margins with :func:`design.margins.loop_margins` (the
-    reported ones) instead of the search's fast grid path.
+    Parameters
+    ----------
+    problem : SizingProblem
+        The problem (builder, disturbance, requirement, floors).
+    bandwidth_hz : float
+        Loop bandwidth, Hz.
+    stiffness : float
+        Interface stiffness factor ``p`` (dimensionless).
+    with_margins : bool
+        Check the margin floors (only when stable and the requirement is met).
+    full : bool
+        As :func:`margins_of`: the reported :func:`design.margins.loop_margins`
+        instead of the search's fast grid path.
+
+    Returns
+    -------
+    Evaluation
+        Abscissa (1/s), error (rad), margins if checked and the first failure.
     """
     plant, loop = problem.build(bandwidth_hz, stiffness)
     A, B, C, D = closed_loop_matrices(plant, loop)
@@ -335,9 +499,19 @@ def evaluate(problem: SizingProblem, bandwidth_hz: float, stiffness: float,
 class Boundary:
     """A one-dimensional search: least feasible ``value`` and what fails just below it.
 
-    ``value`` is inf when even the top of the range fails (``below`` is then the
-    evaluation there); ``below`` is None when the whole sampled range is
-    feasible (``value`` is the range floor). ``samples`` are ``(x, failed)``.
+    Attributes
+    ----------
+    value : float
+        The least feasible value, in the searched axis' unit (Hz for a bandwidth,
+        dimensionless for a stiffness factor); inf when even the top of the range
+        fails, the range floor when the whole sampled range is feasible.
+    at : Evaluation or None
+        The evaluation at ``value``; None when ``value`` is inf.
+    below : Evaluation or None
+        The failing evaluation just below ``value`` (the one at the top of the
+        range when ``value`` is inf); None when the whole sampled range is feasible.
+    samples : tuple of (float, str or None)
+        Every evaluation of the search as ``(x, failed)``, in order.
     """
 
     value: float
@@ -347,12 +521,14 @@ class Boundary:
 
     @property
     def binding(self) -> str:
+        """The constraint that fails just below ``value`` (or that the range floor was reached)."""
         if self.below is None:
             return RANGE_FLOOR
         return self.below.failed
 
     @property
     def evaluations(self) -> int:
+        """The number of designs the search evaluated."""
         return len(self.samples)
 
 
@@ -435,7 +611,27 @@ def _boundary(ev: Callable[[float, bool], Evaluation], lo: float, hi: float,
 
 @dataclass(frozen=True)
 class CheckPoint:
-    """One design re-checked by the python-control route (error in rad, abscissa in 1/s)."""
+    """One design re-checked by the python-control route (error in rad, abscissa in 1/s).
+
+    Attributes
+    ----------
+    label : str
+        What the design is (``"answer"``, ``"bandwidth 2 % below"``, ...).
+    bandwidth_hz : float
+        Loop bandwidth, Hz.
+    stiffness : float
+        Interface stiffness factor ``p`` (dimensionless).
+    stable : bool
+        The closed-loop poles (free ones discounted) are in the open left half-plane.
+    abscissa_per_s : float
+        Largest real part of those poles, 1/s.
+    error_rad : float
+        The requirement's metric from ``control.forced_response``, rad; inf when unstable.
+    meets_requirement : bool
+        ``error_rad`` is within the limit (within the check's tolerance).
+    margin_failed : str or None
+        The margin floor that fails, None when none fails or margins were not checked.
+    """
 
     label: str
     bandwidth_hz: float
@@ -448,9 +644,18 @@ class CheckPoint:
 
     @property
     def fails(self) -> bool:
+        """True when unstable, over the requirement or below a margin floor."""
         return not (self.stable and self.meets_requirement) or self.margin_failed is not None
 
     def to_dict(self) -> dict:
+        """The check as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            The attributes, with ``stiffness_factor`` (dimensionless), ``error_arcsec``
+            (arcsec) instead of rad, ``margin_failed`` ``""`` for None, and ``fails``.
+        """
         return {"label": self.label, "bandwidth_hz": self.bandwidth_hz,
                 "stiffness_factor": self.stiffness, "stable": self.stable,
                 "abscissa_per_s": self.abscissa_per_s,
@@ -464,6 +669,19 @@ def reference_closed_loop(plant: control.StateSpace, loop: PointingLoop) -> cont
 
     K maps every plant output to every plant input (zero outside the loop
     channels), so the result keeps every plant input and output.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The plant, with named inputs and outputs (SI units).
+    loop : PointingLoop
+        The channels: each one's controller chain from its sensor output to its
+        actuator input.
+
+    Returns
+    -------
+    control.StateSpace
+        The closed loop, with the plant's inputs and outputs in its order.
     """
     chains = control.append(*[control.ss(*c.chain()) for c in loop.channels])
     outs, ins = list(plant.output_labels), list(plant.input_labels)
@@ -480,9 +698,26 @@ def reference_error(problem: SizingProblem, plant: control.StateSpace,
                     closed: control.StateSpace, oversample: int = 10) -> float:
     """Requirement metric (rad) from ``control.forced_response`` on a uniform grid.
 
-    The grid step is ``dt_s / oversample``; the force is sampled on it (its jumps
-    fall between samples, a difference of order the step from the exact response).
-    ``closed`` has the inputs and outputs of ``plant``, in its order.
+    The force is sampled on the grid (its jumps fall between samples, a difference
+    of order the step from the exact response).
+
+    Parameters
+    ----------
+    problem : SizingProblem
+        The problem (its disturbance and requirement).
+    plant : control.StateSpace
+        The open-loop plant, for its input and output names.
+    closed : control.StateSpace
+        The closed loop, with the inputs and outputs of ``plant`` in its order
+        (as :func:`reference_closed_loop` returns it).
+    oversample : int
+        The grid step is ``dt_s / oversample`` (s); the metric is read every
+        ``oversample`` samples, on the ``dt_s`` grid.
+
+    Returns
+    -------
+    float
+        The requirement's metric of the error, rad.
     """
     dist = problem.disturbance
     ins, outs = list(plant.input_labels), list(plant.output_labels)
@@ -501,11 +736,28 @@ def reference_check(problem: SizingProblem, label: str, bandwidth_hz: float, sti
                     margins: bool, tolerance: float = 2e-3) -> CheckPoint:
     """Re-check a design by python-control: poles, forced response, and margins if asked.
 
-    The margins (when asked) come from :func:`margins_of`'s grid path: the
-    check is that the design 2 % below the answer fails its margin floor.
+    Parameters
+    ----------
+    problem : SizingProblem
+        The problem (builder, disturbance, requirement, floors).
+    label : str
+        What the design is, as :attr:`CheckPoint.label`.
+    bandwidth_hz : float
+        Loop bandwidth, Hz.
+    stiffness : float
+        Interface stiffness factor ``p`` (dimensionless).
+    margins : bool
+        Check the margin floors too (when stable and floors are set), with
+        :func:`margins_of`'s grid path: the check is that the design 2 % below
+        the answer fails its margin floor.
+    tolerance : float
+        Relative tolerance (dimensionless) within which the requirement counts as
+        met: the resolution of the finer uniform grid against the exact response.
 
-    The requirement counts as met within ``tolerance`` (relative), the
-    resolution of the finer uniform grid against the exact response.
+    Returns
+    -------
+    CheckPoint
+        Stability, abscissa (1/s), error (rad), requirement and margin verdicts.
     """
     plant, loop = problem.build(bandwidth_hz, stiffness)
     closed = reference_closed_loop(plant, loop)
@@ -526,13 +778,31 @@ def reference_check(problem: SizingProblem, label: str, bandwidth_hz: float, sti
 
 @dataclass(frozen=True)
 class Verification:
-    """The answer and the designs 2 % below it, each re-checked; ``confirmed`` when consistent."""
+    """The answer and the designs 2 % below it, each re-checked; ``confirmed`` when consistent.
+
+    Attributes
+    ----------
+    points : tuple of CheckPoint
+        The answer, then each axis' design 2 % below it (axes sized down to the
+        search floor have none).
+    confirmed : bool
+        The answer passes and every design 2 % below fails.
+    note : str
+        What was found, in words.
+    """
 
     points: tuple[CheckPoint, ...]
     confirmed: bool
     note: str
 
     def to_dict(self) -> dict:
+        """The verification as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            ``confirmed``, ``note`` and ``points`` (each :meth:`CheckPoint.to_dict`).
+        """
         return {"confirmed": self.confirmed, "note": self.note,
                 "points": [p.to_dict() for p in self.points]}
 
@@ -541,10 +811,36 @@ class Verification:
 class SizingResult:
     """The sized design and how it was found; see the module docstring.
 
-    ``bandwidth_hz`` and ``stiffness`` are the design point (inf when no
-    design in the ranges is feasible); ``binding`` names, per axis, the
-    constraint that fails just below the answer; ``sensitivities`` maps
-    ``parameter -> {"bandwidth": d log f / d log x, "stiffness": d log p / d log x}``.
+    Attributes
+    ----------
+    bandwidth_hz : float
+        The sized loop bandwidth, Hz; inf when no design in the ranges is feasible.
+    stiffness : float
+        The sized interface stiffness factor ``p`` (dimensionless); inf when
+        infeasible, nan when no interface is sized.
+    feasible : bool
+        A design in the ranges meets every constraint.
+    bandwidth_binding, stiffness_binding : str
+        Per axis, the constraint that fails just below the answer (or why none does).
+    error_rad : float
+        The requirement's metric at the answer, rad.
+    margins : Margins or None
+        The answer's margins by :func:`design.margins.loop_margins` (dB, deg, alpha).
+    method : str
+        The search method, in words.
+    requirement : Requirement
+        The requirement sized for.
+    verification : Verification or None
+        The python-control re-check; None when not asked or infeasible.
+    sensitivities : dict of str to dict of str to float
+        ``parameter -> {"bandwidth": d log f / d log x, "stiffness": d log p / d log x}``
+        (dimensionless).
+    evaluations : int
+        Designs built during the sizing.
+    seconds : float
+        Wall-clock time of the sizing, s.
+    infeasible_reason : str
+        Why no design is feasible; empty when one is.
     """
 
     bandwidth_hz: float
@@ -563,6 +859,15 @@ class SizingResult:
     infeasible_reason: str = ""
 
     def to_dict(self) -> dict:
+        """The result as JSON-ready values (without the wall-clock time, for determinism).
+
+        Returns
+        -------
+        dict
+            The attributes, with ``stiffness_factor`` (dimensionless), ``error_arcsec``
+            (arcsec) instead of rad, the requirement described in words and the
+            margins and verification as their ``to_dict``.
+        """
         return {"bandwidth_hz": self.bandwidth_hz, "stiffness_factor": self.stiffness,
                 "feasible": self.feasible, "bandwidth_binding": self.bandwidth_binding,
                 "stiffness_binding": self.stiffness_binding,
@@ -659,7 +964,25 @@ def _uses_margins(binding: str) -> bool:
 
 
 def constraint_slack(problem: SizingProblem, e: Evaluation, name: str) -> float:
-    """Slack of one named constraint at an evaluation (the scales of :meth:`Evaluation.slack`)."""
+    """Slack of one named constraint at an evaluation (the scales of :meth:`Evaluation.slack`).
+
+    Parameters
+    ----------
+    problem : SizingProblem
+        The problem (its requirement and floors).
+    e : Evaluation
+        The design evaluated.
+    name : str
+        The constraint: ``"stability"``, ``"requirement"``, ``"gain margin"``,
+        ``"phase margin"`` or ``"disk margin"``.
+
+    Returns
+    -------
+    float
+        Dimensionless, >= 0 when the constraint holds: stability, minus the
+        abscissa (1/s); requirement, ``log(limit/error)``; margins as
+        :meth:`Evaluation.slack`. -inf when the quantity was not computed.
+    """
     if name == STABILITY:
         return -e.abscissa_per_s
     if name == REQUIREMENT:
@@ -794,8 +1117,26 @@ def _infeasible(problem: SizingProblem, point: _Point, counted: _Counted,
 def size(problem: SizingProblem,
          sensitivities: Mapping[str, Callable[[float], SizingProblem]] | None = None,
          step: float = 0.02, verify: bool = True) -> SizingResult:
-    """Size ``problem`` (module docstring); ``sensitivities`` maps a parameter name to a
-    function giving the problem with that parameter multiplied by its argument."""
+    """Size ``problem``: least stiffness, then least bandwidth (module docstring).
+
+    Parameters
+    ----------
+    problem : SizingProblem
+        What to size.
+    sensitivities : mapping of str to callable, optional
+        Parameter name -> function giving the problem with that parameter
+        multiplied by its (dimensionless) argument; None computes none.
+    step : float
+        Relative step (dimensionless) of the forward differences of the sensitivities.
+    verify : bool
+        Re-check the answer and the designs 2 % below it with :func:`reference_check`.
+
+    Returns
+    -------
+    SizingResult
+        The design point (Hz, stiffness factor), binding constraints, error (rad),
+        margins, verification and sensitivities; or why no design is feasible.
+    """
     start = time.perf_counter()
     counted = _Counted(problem.build)
     problem = replace(problem, build=counted)
@@ -826,7 +1167,20 @@ def size(problem: SizingProblem,
 
 @dataclass(frozen=True)
 class TradePoint:
-    """Least stiffness meeting every constraint at a given bandwidth, and the error there."""
+    """Least stiffness meeting every constraint at a given bandwidth, and the error there.
+
+    Attributes
+    ----------
+    bandwidth_hz : float
+        The loop bandwidth, Hz.
+    stiffness : float
+        The least interface stiffness factor ``p`` (dimensionless); inf when none
+        in the range is feasible.
+    binding : str
+        The constraint that fails just below it (at the top of the range when inf).
+    error_rad : float
+        The requirement's metric there, rad; inf when infeasible.
+    """
 
     bandwidth_hz: float
     stiffness: float
@@ -835,7 +1189,20 @@ class TradePoint:
 
 
 def stiffness_at(problem: SizingProblem, bandwidth_hz: float) -> TradePoint:
-    """The least stiffness at a fixed bandwidth (a point of the trade curve)."""
+    """The least stiffness at a fixed bandwidth (a point of the trade curve).
+
+    Parameters
+    ----------
+    problem : SizingProblem
+        The problem; its ``stiffness_range`` must be set.
+    bandwidth_hz : float
+        The loop bandwidth, Hz.
+
+    Returns
+    -------
+    TradePoint
+        The least stiffness factor, its binding constraint and the error (rad).
+    """
     b = _stiffness_search(problem, bandwidth_hz)
     if not math.isfinite(b.value):
         return TradePoint(bandwidth_hz, math.inf, b.below.failed, math.inf)

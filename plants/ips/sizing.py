@@ -49,7 +49,28 @@ IOG_LOOK_ANGLE_DEG = 65.0
 
 @dataclass(frozen=True)
 class IpsOption:
-    """One option: plant, option settings (overrides), sensor/actuator placement, sized term."""
+    """One option: plant, option settings (overrides), sensor/actuator placement, sized term.
+
+    Attributes
+    ----------
+    key : str
+        The option's name on the command line (``iog``, ``sepb-gimbal``, ...).
+    label : str
+        The option in words.
+    plant : str
+        The registered plant it builds (``iog``, ``sepb`` or ``fp``).
+    settings : tuple of (str, str)
+        Parameter overrides ``(key, value with unit)`` that make the option.
+    placement : tuple of (str, str)
+        Keyword arguments of the loop builder (``sensor_body``, ``actuator``).
+    term : str
+        The sized compliant interface (``interface_56`` or ``interface_23``).
+    interfaces : str
+        The compliant interfaces, sized and kept, in words.
+    suspension_factor : float
+        Factor on the suspension stiffness (dimensionless; 1 the file value),
+        applied by :func:`suspension_overrides`.
+    """
 
     key: str
     label: str
@@ -100,7 +121,23 @@ def _scaled_text(value, factor: float, unit: str) -> str:
 
 
 def suspension_overrides(plant: str, params, factor: float) -> dict[str, str]:
-    """Overrides scaling the option's suspension stiffness by ``factor`` (damping by sqrt)."""
+    """Overrides scaling the option's suspension stiffness by ``factor`` (damping by sqrt).
+
+    Parameters
+    ----------
+    plant : str
+        ``iog`` (suspension 3-4), ``sepb`` (hard mount 3-4, per-Hz form: its
+        translational frequency scales by ``sqrt(factor)``) or ``fp`` (suspension 1-2).
+    params : ParamSet
+        The plant's parameters (SI), whose suspension values are scaled.
+    factor : float
+        Factor on the stiffness (dimensionless).
+
+    Returns
+    -------
+    dict of str to str
+        Parameter key -> value with its unit (N/m, N*s/m or Hz).
+    """
     if plant == "iog":
         return {"suspension_34.K": _scaled_text(params["suspension_34.K"], factor, "N/m"),
                 "suspension_34.D": _scaled_text(params["suspension_34.D"], math.sqrt(factor),
@@ -114,7 +151,21 @@ def suspension_overrides(plant: str, params, factor: float) -> dict[str, str]:
 
 
 def option_overrides(option: IpsOption, user: Mapping[str, str] | None = None) -> dict[str, str]:
-    """The option's settings on the current parameter file, then the user's ``--set`` values."""
+    """The option's settings on the current parameter file, then the user's ``--set`` values.
+
+    Parameters
+    ----------
+    option : IpsOption
+        The option; its ``settings`` and, when its ``suspension_factor`` is not 1,
+        the scaled suspension (:func:`suspension_overrides`).
+    user : mapping of str to str, optional
+        The user's overrides (key -> value with unit); they win over the option's.
+
+    Returns
+    -------
+    dict of str to str
+        Parameter key -> value with its unit.
+    """
     ov = dict(option.settings)
     if option.suspension_factor != 1.0:
         ov |= suspension_overrides(option.plant, plant_params(option.plant, overrides=ov),
@@ -124,7 +175,25 @@ def option_overrides(option: IpsOption, user: Mapping[str, str] | None = None) -
 
 @dataclass(frozen=True)
 class IpsSizing:
-    """A sized-problem recipe: the option, overrides and search settings, and its problem."""
+    """A sized-problem recipe: the option, overrides and search settings, and its problem.
+
+    Attributes
+    ----------
+    option : IpsOption
+        The option sized.
+    overrides : tuple of (str, str)
+        Plant parameter overrides (key, value with unit), the option's included.
+    calibration : tuple of (str, str)
+        Overrides of the ``calibration`` parameter set (sensor, actuator, crew).
+    requirement : Requirement
+        The pointing requirement (rad).
+    floors : MarginFloors or None
+        The margin floors (dB, deg, alpha); None checks no margin.
+    bandwidth_range_hz : tuple of 2 float
+        The loop bandwidths searched, Hz.
+    interface_range_hz : tuple of 2 float
+        The sized interface's rotational frequencies searched, Hz.
+    """
 
     option: IpsOption
     overrides: tuple[tuple[str, str], ...]
@@ -136,10 +205,12 @@ class IpsSizing:
 
     @functools.cached_property
     def params(self):
+        """The option's plant parameters with the overrides (SI)."""
         return plant_params(self.option.plant, overrides=dict(self.overrides))
 
     @functools.cached_property
     def sensors(self) -> SensorActuator:
+        """The sensor, actuator and crew constants of the calibration with its overrides."""
         return SensorActuator.from_params(shared_params("calibration", dict(self.calibration)))
 
     @property
@@ -148,21 +219,70 @@ class IpsSizing:
         return float(self.params[f"{self.option.term}.f_rotational"])
 
     def factor(self, f_hz: float) -> float:
+        """The stiffness factor ``p`` at which the sized interface has frequency ``f_hz``.
+
+        Parameters
+        ----------
+        f_hz : float
+            Rotational frequency of the sized interface, Hz.
+
+        Returns
+        -------
+        float
+            ``(f_hz / f_ref_hz)**2`` (dimensionless).
+        """
         return (f_hz / self.f_ref_hz) ** 2
 
     def interface_hz(self, p: float) -> float:
+        """The sized interface's rotational frequency at stiffness factor ``p``.
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless; 1 the file value).
+
+        Returns
+        -------
+        float
+            ``f_ref_hz * sqrt(p)``, Hz.
+        """
         return self.f_ref_hz * math.sqrt(p)
 
     def stiffness_nm_per_rad(self, p: float) -> np.ndarray:
-        """Rotational stiffness per axis (N*m/rad) of the sized interface at factor ``p``."""
+        """Rotational stiffness per axis (N*m/rad) of the sized interface at factor ``p``.
+
+        Parameters
+        ----------
+        p : float
+            Stiffness factor (dimensionless; 1 the file value).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``p k_per_hz2 f_ref_hz**2`` per axis, N*m/rad.
+        """
         return p * np.asarray(self.params[f"{self.option.term}.k_per_hz2"]) * self.f_ref_hz**2
 
     @property
     def look_angle_deg(self) -> float:
+        """The option's look angle, deg (0 when the plant has none)."""
         p = self.params
         return math.degrees(p["pointing.look_angle"]) if "pointing.look_angle" in p else 0.0
 
     def problem(self) -> SizingProblem:
+        """The sizing problem of the recipe, for :func:`design.sizing.size`.
+
+        The plant is rebuilt with the sized interface scaled by ``p`` (the last 8
+        plants cached); the loop is the option's (:func:`plants.ips.loops.gimbal_loop`
+        or :func:`plants.ips.loops.pallet_loop`) at the bandwidth; the crew force
+        drives :data:`plants.ips.loops.CREW_INPUTS` along the look angle's
+        direction; the error is the line-of-sight ``los_theta_x``, ``los_theta_y`` (rad).
+
+        Returns
+        -------
+        SizingProblem
+            With the stiffness range the factors of ``interface_range_hz``.
+        """
         option, params, sa = self.option, self.params, self.sensors
         model = build_plant(option.plant, overrides=dict(self.overrides))
         make = pallet_loop if option.plant == "fp" else gimbal_loop
@@ -182,7 +302,27 @@ class IpsSizing:
                              (self.factor(lo), self.factor(hi)), self.floors)
 
     def perturbed(self, name: str) -> Callable[[float], SizingProblem]:
-        """The problem with parameter ``name`` (of :data:`SENSITIVITY_NAMES`) times a factor."""
+        """The problem with parameter ``name`` (of :data:`SENSITIVITY_NAMES`) times a factor.
+
+        Parameters
+        ----------
+        name : str
+            One of :data:`SENSITIVITY_NAMES`: telescope inertia (``inertia.J6``,
+            FP ``inertia.J3``), suspension stiffness (:func:`suspension_overrides`),
+            sensor bandwidth (``gyro.freq``), actuator bandwidth (``torquer.freq``,
+            FP ``cmg.freq``) or crew-force amplitude (``crew.amplitude``).
+
+        Returns
+        -------
+        callable
+            ``k -> SizingProblem`` with the parameter multiplied by ``k``
+            (dimensionless), as :func:`design.sizing.size` takes in ``sensitivities``.
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not one of :data:`SENSITIVITY_NAMES`.
+        """
         import dataclasses
 
         plant = self.option.plant
@@ -219,7 +359,35 @@ def sizing_for(option_key: str, overrides: Mapping[str, str] | None = None,
                calibration: Mapping[str, str] | None = None, requirement_arcsec: float = 1.0,
                metric: str = "peak", window_s: float = 10.0,
                floors: MarginFloors | None = None) -> IpsSizing:
-    """The :class:`IpsSizing` of an option with the user's overrides (plant, calibration)."""
+    """The :class:`IpsSizing` of an option with the user's overrides (plant, calibration).
+
+    Parameters
+    ----------
+    option_key : str
+        A key of :data:`OPTIONS`.
+    overrides : mapping of str to str, optional
+        The user's plant parameter overrides, as :func:`option_overrides` ``user``.
+    calibration : mapping of str to str, optional
+        Overrides of the ``calibration`` parameter set (key -> value with unit).
+    requirement_arcsec : float
+        The pointing requirement, arcsec.
+    metric : str
+        ``"peak"`` or ``"rpe"``, as :class:`design.sizing.Requirement`.
+    window_s : float
+        The RPE window, s.
+    floors : MarginFloors, optional
+        The margin floors; None takes the defaults of :class:`design.sizing.MarginFloors`.
+
+    Returns
+    -------
+    IpsSizing
+        The recipe, with the default search ranges.
+
+    Raises
+    ------
+    KeyError
+        ``option_key`` is not an option.
+    """
     if option_key not in OPTIONS:
         raise KeyError(f"unknown option '{option_key}' (have: {', '.join(OPTIONS)})")
     option = OPTIONS[option_key]
@@ -230,14 +398,42 @@ def sizing_for(option_key: str, overrides: Mapping[str, str] | None = None,
 
 
 def size_option(sizing: IpsSizing, sensitivities=SENSITIVITY_NAMES):
-    """Size one option with the sensitivities named (``design.sizing.size``)."""
+    """Size one option with the sensitivities named (``design.sizing.size``).
+
+    Parameters
+    ----------
+    sizing : IpsSizing
+        The option's recipe.
+    sensitivities : iterable of str
+        Names of :data:`SENSITIVITY_NAMES` whose sensitivities are computed.
+
+    Returns
+    -------
+    design.sizing.SizingResult
+        As :func:`design.sizing.size`.
+    """
     from arcsec.design.sizing import size
 
     return size(sizing.problem(), {n: sizing.perturbed(n) for n in sensitivities})
 
 
 def design_point(sizing: IpsSizing) -> dict:
-    """Every parameter that fixes the option's design point, in words and SI numbers."""
+    """Every parameter that fixes the option's design point, in words and SI numbers.
+
+    Parameters
+    ----------
+    sizing : IpsSizing
+        The option's recipe.
+
+    Returns
+    -------
+    dict
+        Option, label, plant, look angle (deg), sensor and actuator placement, the
+        sized and kept interfaces, the sized interface's file frequency (Hz), the
+        suspension stiffness (N/m; SEPB: hard-mount frequency, Hz), the telescope
+        CM offset (m, gimbal options), gyro and actuator bandwidths (Hz) and the
+        crew-force amplitude (N).
+    """
     p, option = sizing.params, sizing.option
     out = {"option": option.key, "label": option.label, "plant": option.plant,
            "look_angle_deg": sizing.look_angle_deg,
@@ -260,7 +456,22 @@ def design_point(sizing: IpsSizing) -> dict:
 
 
 def sized_record(sizing: IpsSizing, result) -> dict:
-    """The sizing result of an option with its design point, interface frequency and stiffness."""
+    """The sizing result of an option with its design point, interface frequency and stiffness.
+
+    Parameters
+    ----------
+    sizing : IpsSizing
+        The option's recipe.
+    result : design.sizing.SizingResult
+        Its sizing, as :func:`size_option` returns it.
+
+    Returns
+    -------
+    dict
+        ``design_point`` (:func:`design_point`), the fields of
+        :meth:`design.sizing.SizingResult.to_dict` and, when a stiffness was sized,
+        ``interface_hz`` (Hz) and ``interface_stiffness_Nm_per_rad`` (N*m/rad per axis).
+    """
     out = {"design_point": design_point(sizing), **result.to_dict()}
     if result.feasible and math.isfinite(result.stiffness):
         out["interface_hz"] = sizing.interface_hz(result.stiffness)
