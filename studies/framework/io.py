@@ -20,7 +20,7 @@ import tempfile
 from pathlib import Path
 
 
-def _alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
     """Whether process ``pid`` exists (a process of another user counts as alive)."""
     try:
         os.kill(pid, 0)
@@ -44,7 +44,7 @@ def remove_dead_temporaries(folder: Path, name: str | None = None) -> None:
     target) left by writers that have died."""
     for tmp in Path(folder).glob(".*.tmp"):
         match = _TEMPORARY.match(tmp.name)
-        if match and name in (None, match["name"]) and not _alive(int(match["pid"])):
+        if match and name in (None, match["name"]) and not process_alive(int(match["pid"])):
             if tmp.is_dir():
                 shutil.rmtree(tmp, ignore_errors=True)
             else:

@@ -66,6 +66,8 @@ from typing import Any
 
 import numpy as np
 
+from arcsec.studies.framework.io import process_alive
+
 EXECUTORS = ("local", "dask", "serial")
 #: Seconds a Dask sweep waits while the cluster has no worker before it stops.
 DASK_WORKER_TIMEOUT_S = 60.0
@@ -201,23 +203,13 @@ def _single_threaded_blas() -> None:
     threadpool_limits(limits=1)
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def _exit_with(pid: int) -> None:
     """Block until process ``pid`` has ended, then end this process."""
     try:
         fd = os.pidfd_open(pid)  # readable once the process has exited
         select.select([fd], [], [])
     except (AttributeError, OSError):  # no pidfd (or the process is gone): poll
-        while _alive(pid):
+        while process_alive(pid):
             time.sleep(0.5)
     os._exit(1)
 
