@@ -4,6 +4,13 @@ The HTML carries its CSS inline and is readable offline; the PDF comes from the
 same HTML through WeasyPrint with a print stylesheet and page numbers. Both are
 written to a temporary file and renamed, so an interrupted run leaves the
 previous report intact. Jinja2 autoescaping is on for every value.
+
+Layout: page 1 is the executive summary (:mod:`reports.summary`), then the
+contents, the scoreboard (:mod:`reports.scoreboard`) and one section per
+study: what it finds, its key figure, its tables with their figures beside
+them, its notes. Long tables, long method texts, the study settings and the
+version stamp go to appendices. Tables are laid out to fit the page by
+:mod:`reports.tables`.
 """
 
 from __future__ import annotations
@@ -11,22 +18,79 @@ from __future__ import annotations
 import datetime
 import hashlib
 import importlib.metadata
+import re
 import subprocess
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import jinja2
 import markupsafe
+import pandas as pd
 
 from studies.figures import figure_svg
 from studies.runner import StudyOutcome, atomic_write
 
+from . import scoreboard, summary
+from .captions import figure_caption
+from .labels import tidy
+from .markup import blocks, first_paragraph, inline, to_html
+from .tables import Layout, layout
+
 _TEMPLATE = jinja2.Environment(
     loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
     autoescape=jinja2.select_autoescape(default=True, default_for_string=True),
+    trim_blocks=True, lstrip_blocks=True,
 ).get_template("report.html.j2")
 
 PACKAGES = ("numpy", "scipy", "control", "pandas", "matplotlib", "pint", "jinja2",
             "weasyprint")
+#: A study section keeps at most this many tables in the body, each at most this
+#: long (rows) and split into at most this many parts; the rest print in appendix C.
+BODY_MAX_TABLES = 3
+BODY_MAX_ROWS = 10
+BODY_MAX_PARTS = 2
+#: Method texts (the docstring after its first paragraph) longer than this many
+#: characters print in appendix B; shorter ones follow the section's lead.
+BODY_MAX_METHOD_CHARS = 500
+
+
+@dataclass
+class TableView:
+    number: int
+    anchor: str
+    caption: str
+    layout: Layout
+    rows: int
+    appendix: bool
+
+
+@dataclass
+class FigureView:
+    number: int
+    anchor: str
+    svg: markupsafe.Markup
+    caption: str
+
+
+@dataclass
+class Section:
+    """One study's section: lead, key figure, tables with their figures, notes."""
+
+    name: str
+    title: str
+    lead: markupsafe.Markup = markupsafe.Markup("")
+    method: markupsafe.Markup = markupsafe.Markup("")
+    method_in_appendix: bool = False
+    items: list[tuple[str, object]] = field(default_factory=list)
+    notes: list[markupsafe.Markup] = field(default_factory=list)
+    reproduces: str = ""
+    settings: Layout | None = None
+    n_comparisons: int = 0
+    error: str | None = None
+
+    @property
+    def appendix_tables(self) -> list[TableView]:
+        return [t for kind, t in self.items if kind == "table" and t.appendix]
 
 
 def _git_commit() -> str:
@@ -55,14 +119,97 @@ def version_stamp() -> dict:
             "date": datetime.date.today().isoformat()}
 
 
+def split_docstring(text: str) -> tuple[str, str]:
+    """A study docstring as (lead, method): its first paragraph less ``Study:``, and the rest."""
+    lead = re.sub(r"^\s*Study:\s*", "", first_paragraph(text))
+    lead = lead[:1].upper() + lead[1:]
+    found = blocks(text)
+    rest = "\n\n".join(_block_text(kind, parts) for kind, parts in found[1:])
+    return lead, rest
+
+
+def _block_text(kind: str, parts: list[str]) -> str:
+    if kind == "p":
+        return parts[0]
+    return "\n".join(f"{i + 1}. {p}" if kind == "ol" else f"* {p}" for i, p in enumerate(parts))
+
+
+class _Numbering:
+    def __init__(self):
+        self.table = 0
+        self.figure = 0
+
+
+def _figure(study: str, key: str, fig, count: _Numbering) -> FigureView:
+    count.figure += 1
+    anchor = f"{study}-fig-{key}"
+    # every figure numbers its clip paths from clip0: make them unique in the page
+    svg = re.sub(r'(id="|url\(#)(clip\d+)', rf"\1{anchor}-\2", figure_svg(fig))
+    return FigureView(count.figure, anchor, markupsafe.Markup(svg),
+                      figure_caption(fig, tidy(key)))
+
+
+def _table(study: str, key: str, caption: str, frame: pd.DataFrame, count: _Numbering,
+           body_room: bool) -> TableView:
+    """Table ``key``; it goes to the appendix when long, wide or past the body's share."""
+    count.table += 1
+    laid = layout(frame)
+    appendix = (not body_room or len(frame) > BODY_MAX_ROWS
+                or len(laid.parts) > BODY_MAX_PARTS)
+    return TableView(count.table, f"{study}-table-{key}", caption, laid, len(frame), appendix)
+
+
+def _section(o: StudyOutcome, count: _Numbering) -> Section:
+    if o.result is None:
+        return Section(o.name, o.name, error=o.error)
+    r = o.result
+    lead, method = split_docstring(r.purpose)
+    s = Section(o.name, r.title, lead=inline(lead), method=to_html(method),
+                method_in_appendix=len(method) > BODY_MAX_METHOD_CHARS,
+                notes=[to_html(n) for n in r.notes],
+                reproduces=", ".join(r.reproduces), n_comparisons=len(r.comparisons),
+                settings=layout(pd.DataFrame({"setting": list(r.config),
+                                              "value": list(r.config.values())}))
+                if r.config else None)
+    figures = dict(r.figures)
+    if figures:   # the key figure leads the section
+        key = next(iter(figures))
+        s.items.append(("figure", _figure(o.name, key, figures.pop(key), count)))
+    in_body = 0
+    for key, (caption, frame) in r.tables.items():
+        table = _table(o.name, key, caption, frame, count, in_body < BODY_MAX_TABLES)
+        in_body += not table.appendix
+        s.items.append(("table", table))
+        for fkey in [k for k in figures if k == key or k.startswith(f"{key}_")]:
+            s.items.append(("figure", _figure(o.name, fkey, figures.pop(fkey), count)))
+    for key, fig in figures.items():
+        s.items.append(("figure", _figure(o.name, key, fig, count)))
+    return s
+
+
+def _summary_view(outcomes: list[StudyOutcome], count: _Numbering) -> dict:
+    s = summary.build(outcomes)
+    view = {"s": s, "requirement": summary.REQUIREMENT, "rule": summary.RULE,
+            "options": layout(s.options) if s.options is not None else None,
+            "figure": None, "budget": None}
+    if s.budget_figure is not None:
+        view["figure"] = _figure(summary.BUDGET_STUDY, summary.BUDGET_FIGURE + "-summary",
+                                 s.budget_figure, count)
+    if s.budget is not None:
+        wanted = [c for c in ("option", "rpe_total_arcsec", "margin_arcsec",
+                              "meets_requirement") if c in s.budget.columns]
+        view["budget"] = layout(s.budget[wanted] if len(wanted) >= 2 else s.budget)
+    return view
+
+
 def render_html(outcomes: list[StudyOutcome]) -> str:
     """The report page for the given outcomes (failed studies are shown with their error)."""
-    done = [o for o in outcomes if o.result is not None]
-    comparisons = [(o.name, c) for o in done for c in o.result.comparisons]
-    figures = {o.name: {k: markupsafe.Markup(figure_svg(f)) for k, f in o.result.figures.items()}
-               for o in done}
-    return _TEMPLATE.render(outcomes=outcomes, comparisons=comparisons, figures=figures,
-                            stamp=version_stamp(),
+    count = _Numbering()
+    page_one = _summary_view(outcomes, count)
+    board = scoreboard.build(outcomes)
+    sections = [_section(o, count) for o in outcomes]
+    return _TEMPLATE.render(summary=page_one, board=board, sections=sections,
+                            stamp=version_stamp(), seeds=scoreboard.SEEDS,
                             failed=[o for o in outcomes if o.result is None])
 
 
