@@ -20,9 +20,12 @@ report: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# The rendered report in poppler and headless Chromium; studies come from the result
+# cache ($$ARCSEC_CACHE_DIR, else a folder beside pytest's temporary directories).
 test-browser: $(STAMP)
-	command -v chromium >/dev/null 2>&1 || (apt-get update -qq && apt-get install -y -qq chromium poppler-utils)
-	$(BIN)/python -m pytest -q tests/test_studies_report.py -k "chromium or pdftoppm"
+	command -v chromium >/dev/null 2>&1 && command -v pdftotext >/dev/null 2>&1 || \
+	  (apt-get update -qq && apt-get install -y -qq chromium poppler-utils)
+	ARCSEC_BROWSER_TESTS=1 $(BIN)/python -m pytest -q tests/test_report_browser.py
 
 bench: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 $(BIN)/python benchmarks/run.py

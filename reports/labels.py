@@ -74,8 +74,8 @@ UNITS = (
 WORDS = {
     "iog": "IOG", "sepb": "SEPB", "fp": "FP", "rpe": "RPE", "ape": "APE", "cmg": "CMG",
     "lmi": "LMI", "hinf": "H∞", "cm": "CM", "rel": "rel.", "diff": "difference",
-    "dev": "deviation", "err": "error", "eq": "eq.", "max": "max", "min": "min", "vs": "vs", "re": "Re",
-    "im": "Im", "pid": "PID", "rss": "RSS", "psd": "PSD", "dof": "DOF", "lqr": "LQR",
+    "dev": "deviation", "err": "error", "eq": "eq.", "max": "max", "min": "min", "vs": "vs",
+    "re": "Re", "im": "Im", "pid": "PID", "rss": "RSS", "psd": "PSD", "dof": "DOF", "lqr": "LQR",
 }
 _DECIMAL = re.compile(r"^(\d+)p(\d+)([a-z]*)$")   # 0p1hz -> 0.1 Hz
 _NUMBERED = re.compile(r"^([a-z]+)(\d+)$")          # set1 -> set 1, eq11 -> eq. 11

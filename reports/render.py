@@ -32,6 +32,7 @@ from studies.runner import StudyOutcome, atomic_write
 
 from . import scoreboard, summary
 from .captions import figure_caption
+from .format import Cell, cell
 from .labels import tidy
 from .markup import blocks, first_paragraph, inline, to_html
 from .tables import Layout, layout
@@ -84,7 +85,7 @@ class Section:
     items: list[tuple[str, object]] = field(default_factory=list)
     notes: list[markupsafe.Markup] = field(default_factory=list)
     reproduces: str = ""
-    settings: Layout | None = None
+    settings: list[tuple[str, Cell]] = field(default_factory=list)
     n_comparisons: int = 0
     error: str | None = None
 
@@ -168,9 +169,7 @@ def _section(o: StudyOutcome, count: _Numbering) -> Section:
                 method_in_appendix=len(method) > BODY_MAX_METHOD_CHARS,
                 notes=[to_html(n) for n in r.notes],
                 reproduces=", ".join(r.reproduces), n_comparisons=len(r.comparisons),
-                settings=layout(pd.DataFrame({"setting": list(r.config),
-                                              "value": list(r.config.values())}))
-                if r.config else None)
+                settings=[(key, cell(value)) for key, value in r.config.items()])
     figures = dict(r.figures)
     if figures:   # the key figure leads the section
         key = next(iter(figures))

@@ -19,7 +19,7 @@ import pandas as pd
 from .format import FOOTNOTES, Cell, cell, column_is_numeric
 from .labels import label
 
-#: Printable width of a portrait A4 page (15 mm margins) in characters of the 7.5 pt
+#: Printable width of a portrait A4 page (15 mm margins) in characters of the 8 pt
 #: table font (DejaVu Sans, about 0.6 em a character), less a safety allowance.
 PAGE_CHARS = 104
 #: Characters a cell's padding and rule take.
@@ -63,13 +63,13 @@ class _Column:
     @property
     def width(self) -> int:
         """Least characters the column needs (headers wrap between words; numbers never)."""
-        need = _width(self.header, True)
+        need = text_width(self.header, True)
         for c in self.cells:
-            need = max(need, _width(c.text, not c.numeric))
+            need = max(need, text_width(c.text, not c.numeric))
         return need + CELL_PAD
 
 
-def _width(text: str, wraps: bool) -> int:
+def text_width(text: str, wraps: bool) -> int:
     """Least characters ``text`` needs: its longest word if it may wrap, else all of it."""
     if not wraps:
         return len(text)

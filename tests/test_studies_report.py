@@ -1,18 +1,21 @@
-"""Studies reproduce their seed numbers; the runner isolates failures; the report renders."""
+"""Studies reproduce their seed numbers and the runner isolates failures.
+
+The rendered report is tested in test_report_render.py (synthetic results) and
+test_report_browser.py (the real report in poppler and Chromium).
+"""
 
 from __future__ import annotations
 
 import json
 
-import html5lib
 import numpy as np
 import pytest
 
-from reports.render import render_html, write_report
+from reports.render import render_html
 from studies import iog_two_body
-from studies.base import DEVIATES, REPRODUCED, SeedComparison, StudyResult
+from studies.base import DEVIATES, REPRODUCED, SeedComparison
 from studies.registry import STUDIES
-from studies.runner import StudyOutcome, outcome_json, run_named
+from studies.runner import outcome_json, run_named
 
 #: Studies that go beyond the seed (co-design, filters, Section 7 effects): no seed number.
 BEYOND_THE_SEED = {"flex-codesign", "sensor-noise", "sampling-quantisation", "friction-wire",
@@ -86,19 +89,6 @@ def test_comparison_outside_tolerance_needs_an_explanation():
     assert off.status == DEVIATES and off.note == "why"
 
 
-def test_report_parses_escapes_and_has_every_section(tmp_path, outcomes):
-    evil = StudyResult("evil", "<script>alert(1)</script>", ("seed000:H1",), {})
-    evil.comparisons.append(SeedComparison("<script>x</script>", 1.0, 1.0, "-", 0.1, "t"))
-    paths = write_report(list(outcomes.values()) + [StudyOutcome("evil", evil)], tmp_path)
-    text = paths["html"].read_text()
-    html5lib.HTMLParser(strict=True).parse(text)
-    assert "<script>" not in text and "&lt;script&gt;" in text
-    for name in STUDIES:
-        assert f'id="{name}"' in text
-    assert text.count("<caption>") >= sum(len(o.result.tables) for o in outcomes.values())
-    assert paths["pdf"].read_bytes().startswith(b"%PDF")
-
-
 def test_calibration_file_holds_the_fit(outcomes):
     """Studies read one calibrated file, and it holds what the calibration study fits."""
     from studies.ips_loops import calibrated
@@ -161,68 +151,10 @@ def test_cache_hits_skip_the_study_and_misses_on_change(tmp_path, monkeypatch, f
     assert changed.result is None and "cache should have answered" in changed.error
 
 
-@pytest.fixture(scope="module")
-def report(tmp_path_factory, outcomes):
-    out = tmp_path_factory.mktemp("report")
-    return write_report(list(outcomes.values()), out), outcomes
-
-
-def test_report_pdf_text_has_every_table_title(report):
-    import pypdf
-
-    paths, outcomes = report
-    reader = pypdf.PdfReader(paths["pdf"])
-    assert len(reader.pages) > 5
-    text = " ".join(" ".join(page.extract_text().split()) for page in reader.pages)
-    for o in outcomes.values():
-        for caption, _ in o.result.tables.values():
-            words = " ".join(caption.split()[:4])
-            assert words in text, words
-    assert "Summary trade table" in text and "Reproduction scoreboard" in text
-
-
 def test_every_table_caption_names_units(outcomes):
     for o in outcomes.values():
         for caption, _ in o.result.tables.values():
             assert "(" in caption, f"{o.name}: caption without units: {caption}"
-
-
-def test_report_is_deterministic_apart_from_the_date(outcomes):
-    import re
-
-    first = render_html(list(outcomes.values()))
-    second = render_html(list(outcomes.values()))
-    strip = re.compile(r"\d{4}-\d{2}-\d{2}")
-    assert strip.sub("", first) == strip.sub("", second)
-
-
-def test_pdf_first_page_renders_non_blank(report, tmp_path):
-    import shutil
-    import subprocess
-
-    if shutil.which("pdftoppm") is None:
-        pytest.skip("pdftoppm not installed")
-    paths, _ = report
-    subprocess.run(["pdftoppm", "-png", "-f", "1", "-l", "1", "-r", "40", str(paths["pdf"]),
-                    str(tmp_path / "page")], check=True)
-    png = next(tmp_path.glob("page*.png")).read_bytes()
-    assert len(png) > 2000
-
-
-def test_html_screenshot_in_headless_chromium(report, tmp_path):
-    import shutil
-    import subprocess
-
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
-    if browser is None:
-        pytest.skip("Chromium not installed (make test-browser installs it)")
-    paths, _ = report
-    shot = tmp_path / "shot.png"
-    subprocess.run([browser, "--headless", "--no-sandbox", "--disable-gpu",
-                    "--disable-background-networking", "--no-first-run",
-                    f"--user-data-dir={tmp_path / 'profile'}", f"--screenshot={shot}",
-                    "--window-size=1200,1600", paths["html"].as_uri()], check=True, timeout=120)
-    assert shot.stat().st_size > 10000
 
 
 def test_every_study_runs_as_a_script():
