@@ -18,6 +18,7 @@ from __future__ import annotations
 import datetime
 import hashlib
 import importlib.metadata
+import logging
 import re
 import subprocess
 from dataclasses import dataclass, field
@@ -144,8 +145,9 @@ class _Numbering:
 def _figure(study: str, key: str, fig, count: _Numbering) -> FigureView:
     count.figure += 1
     anchor = f"{study}-fig-{key}"
-    # every figure numbers its clip paths from clip0: make them unique in the page
-    svg = re.sub(r'(id="|url\(#)(clip\d+)', rf"\1{anchor}-\2", figure_svg(fig))
+    # matplotlib names the elements of every figure alike (figure_1, clip0, glyphs):
+    # prefix the ids and their references so they are unique in the page
+    svg = re.sub(r'(\bid="|href="#|url\(#)([^")]+)', rf"\1{anchor}-\2", figure_svg(fig))
     return FigureView(count.figure, anchor, markupsafe.Markup(svg),
                       figure_caption(fig, tidy(key)))
 
@@ -220,5 +222,13 @@ def write_report(outcomes: list[StudyOutcome], out_dir: Path) -> dict[str, Path]
     html = render_html(outcomes)
     html_path, pdf_path = out_dir / "report.html", out_dir / "report.pdf"
     atomic_write(html_path, html.encode())
-    atomic_write(pdf_path, weasyprint.HTML(string=html, base_url=str(out_dir)).write_pdf())
+    # WeasyPrint warns once per SVG style property it reads itself (thousands): keep errors
+    log = logging.getLogger("weasyprint")
+    level = log.level
+    log.setLevel(logging.ERROR)
+    try:
+        pdf = weasyprint.HTML(string=html, base_url=str(out_dir)).write_pdf()
+    finally:
+        log.setLevel(level)
+    atomic_write(pdf_path, pdf)
     return {"html": html_path, "pdf": pdf_path}

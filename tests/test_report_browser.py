@@ -113,10 +113,8 @@ def test_page_one_answers_per_option(rendered, report_outcomes):
 
 
 def test_pdf_text_has_every_section_and_table(rendered, report_outcomes):
-    import pypdf
-
-    reader = pypdf.PdfReader(rendered["pdf"])
-    text = " ".join(" ".join(page.extract_text().split()) for page in reader.pages)
+    text = " ".join(subprocess.run([_tool("pdftotext"), str(rendered["pdf"]), "-"],
+                                   capture_output=True, text=True, check=True).stdout.split())
     for o in report_outcomes:
         assert o.result is not None, o.error
         assert " ".join(o.result.title.split()[:4]) in text, o.name
