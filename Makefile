@@ -18,7 +18,7 @@ report: $(STAMP)
 	$(BIN)/arcsec report --out out
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile
 
 # The rendered report in poppler and headless Chromium; studies come from the result
 # cache ($$ARCSEC_CACHE_DIR, else a folder beside pytest's temporary directories).

@@ -28,15 +28,15 @@ import jinja2
 import markupsafe
 import pandas as pd
 
-from studies.figures import figure_svg
-from studies.runner import StudyOutcome, atomic_write
-
-from . import scoreboard, summary
-from .captions import figure_caption
-from .format import Cell, cell
-from .labels import tidy
-from .markup import blocks, first_paragraph, inline, to_html
-from .tables import Layout, layout
+from arcsec.reports import scoreboard, summary
+from arcsec.reports.captions import figure_caption
+from arcsec.reports.format import Cell, cell
+from arcsec.reports.labels import tidy
+from arcsec.reports.markup import blocks, first_paragraph, inline, to_html
+from arcsec.reports.tables import Layout, layout
+from arcsec.studies.framework.figures import figure_svg
+from arcsec.studies.framework.io import atomic_write
+from arcsec.studies.framework.runner import StudyOutcome
 
 _TEMPLATE = jinja2.Environment(
     loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),

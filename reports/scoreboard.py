@@ -12,11 +12,12 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass
 
-from .format import Cell, cell, percent
+from arcsec.reports.format import Cell, cell, percent
 
 #: Display order of the statuses the framework knows (others follow alphabetically).
 STATUS_ORDER = ("reproduced", "fitted", "consistency", "derived reference",
-                "deviates (explained)", "not reproducible from the seed")
+                "deviates (explained)", "not reproducible from the seed",
+                "deviates (unexplained)")
 #: What each seed is, for the counts table.
 SEEDS = {"seed000": "Spacelab IPS options (IOG, SEPB, Floated Pallet)",
          "seed001": "Balloon-drop leveling mechanism",
@@ -57,7 +58,9 @@ def seed_of(reproduces) -> str:
 
 
 def _row(c) -> dict:
-    note = "; ".join(p for p in (c.source, c.note) if p)
+    basis = getattr(c, "tolerance_basis", "")
+    note = "; ".join(p for p in (c.source, c.note, f"tolerance: {basis}" if basis else "")
+                     if p)
     return {"item": c.item, "seed": cell(c.seed), "ours": cell(c.ours),
             "unit": "" if c.unit in ("-", "") else c.unit,
             "deviation": Cell(percent(c.rel_dev, signed=True), numeric=True),

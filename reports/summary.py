@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
-from .format import cell
-from .labels import label
+from arcsec.reports.format import cell
+from arcsec.reports.labels import label
 
 TRADE_STUDY = "ips-trade"
 #: The ips-trade table the summary reads (one constant, so the key can change).

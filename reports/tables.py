@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
-from .format import FOOTNOTES, Cell, cell, column_is_numeric
-from .labels import label
+from arcsec.reports.format import FOOTNOTES, Cell, cell, column_is_numeric
+from arcsec.reports.labels import label
 
 #: Printable width of a portrait A4 page (15 mm margins) in characters of the 8 pt
 #: table font (DejaVu Sans, about 0.6 em a character), less a safety allowance.

@@ -12,8 +12,9 @@ import pytest
 import scipy.integrate
 from conftest import study_result
 
-from design.loops import free_eigenvalue_count
-from design.noise import (
+from arcsec.design.constants import ARCSEC_PER_RAD
+from arcsec.design.loops import free_eigenvalue_count
+from arcsec.design.noise import (
     RANDOM_WALK,
     STATIONARY,
     UNBOUNDED,
@@ -30,16 +31,16 @@ from design.noise import (
     split_origin,
     variance_spectrum,
 )
-from plants.registry import build_plant, plant_params
-from studies.ips_loops import ARCSEC_PER_RAD, calibrated, gimbal_loop
-from studies.sensor_noise import (
+from arcsec.plants.ips.loops import calibrated, gimbal_loop
+from arcsec.plants.registry import build_plant, plant_params
+from arcsec.studies.ips.noise_model import (
     LOS,
-    NAME,
     OPTIONS,
     RAD_PER_DEG_PER_SQRT_H,
     Config,
     noise_contribution,
 )
+from arcsec.studies.ips.sensor_noise import NAME
 
 
 def response(A, B, C, f_hz):

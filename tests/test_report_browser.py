@@ -23,11 +23,11 @@ import subprocess
 
 import pytest
 
-from reports import summary
-from reports.format import cell
-from reports.render import render_html, write_report
-from studies.registry import STUDIES
-from studies.runner import run_named
+from arcsec.reports import summary
+from arcsec.reports.format import cell
+from arcsec.reports.render import render_html, write_report
+from arcsec.studies.framework.runner import run_named
+from arcsec.studies.registry import STUDIES
 
 #: Printable area of an A4 page in pt (the report's @page margins: 15 mm each side,
 #: 15 mm top and 16 mm bottom), less nothing: a word past it is cut or crowded.

@@ -13,15 +13,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports import scoreboard, summary
-from reports.captions import figure_caption
-from reports.format import cell, number, percent
-from reports.labels import label
-from reports.markup import to_html
-from reports.render import render_html, split_docstring
-from reports.tables import PAGE_CHARS, layout
-from studies.base import DEVIATES, REPRODUCED, SeedComparison, StudyResult
-from studies.runner import StudyOutcome
+from arcsec.reports import scoreboard, summary
+from arcsec.reports.captions import figure_caption
+from arcsec.reports.format import cell, number, percent
+from arcsec.reports.labels import label
+from arcsec.reports.markup import to_html
+from arcsec.reports.render import render_html, split_docstring
+from arcsec.reports.tables import PAGE_CHARS, layout
+from arcsec.studies.framework.base import DEVIATES, REPRODUCED, SeedComparison, StudyResult
+from arcsec.studies.framework.runner import StudyOutcome
 
 _POWER = str.maketrans("⁻⁰¹²³⁴⁵⁶⁷⁸⁹", "-0123456789")
 
@@ -89,7 +89,7 @@ def test_docstring_markup_renders_and_escapes():
 
 
 def _width(part) -> int:
-    from reports.tables import CELL_PAD, text_width
+    from arcsec.reports.tables import CELL_PAD, text_width
 
     total = 0
     for j, header in enumerate(part.header):

@@ -6,27 +6,35 @@ test_report_browser.py (the real report in poppler and Chromium).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
-from reports.render import render_html
-from studies import iog_two_body
-from studies.base import DEVIATES, REPRODUCED, SeedComparison
-from studies.registry import STUDIES
-from studies.runner import outcome_json, run_named
+from arcsec.reports.render import render_html
+from arcsec.studies.framework.base import (
+    DEVIATES,
+    REPRODUCED,
+    UNEXPLAINED,
+    SeedComparison,
+)
+from arcsec.studies.framework.runner import outcome_json, run_named
+from arcsec.studies.ips import iog_two_body
+from arcsec.studies.registry import STUDIES
 
 #: Studies that go beyond the seed (co-design, filters, Section 7 effects): no seed number.
 BEYOND_THE_SEED = {"flex-codesign", "sensor-noise", "sampling-quantisation", "friction-wire",
                    "pointing-budget"}
 
 
+@pytest.mark.slow
 def test_every_study_runs_and_reports_seed_comparisons(outcomes):
     for name, outcome in outcomes.items():
         assert outcome.error is None, f"{name}: {outcome.error}"
         assert outcome.result.comparisons or name in BEYOND_THE_SEED, name
         for c in outcome.result.comparisons:
+            assert c.status != UNEXPLAINED, f"{name}: {c.item} is off and nobody says why"
             if c.status == REPRODUCED:
                 assert abs(c.rel_dev) <= c.tolerance, c
 
@@ -79,11 +87,7 @@ def test_a_failing_study_does_not_sink_the_others(monkeypatch, fresh_runs):
     assert "H11" in html
 
 
-def test_comparison_outside_tolerance_needs_an_explanation():
-    with pytest.raises(ValueError, match="explained status"):
-        SeedComparison("x", 1.0, 2.0, "-", 0.01, "test")
-    with pytest.raises(ValueError, match="needs a note"):
-        SeedComparison("x", 1.0, 2.0, "-", 0.01, "test", status=DEVIATES)
+def test_judged_comparisons_explain_a_deviation():
     assert SeedComparison.judged("x", 1.0, 1.05, "-", 0.1, "t", "why").status == REPRODUCED
     off = SeedComparison.judged("x", 1.0, 2.0, "-", 0.1, "t", "why")
     assert off.status == DEVIATES and off.note == "why"
@@ -91,7 +95,7 @@ def test_comparison_outside_tolerance_needs_an_explanation():
 
 def test_calibration_file_holds_the_fit(outcomes):
     """Studies read one calibrated file, and it holds what the calibration study fits."""
-    from studies.ips_loops import calibrated
+    from arcsec.plants.ips.loops import calibrated
 
     fitted = outcomes["calibration"].result.tables["fitted"][1]
     assert np.allclose(fitted.fitted, fitted.file, rtol=1e-6)
@@ -100,8 +104,8 @@ def test_calibration_file_holds_the_fit(outcomes):
 
 def test_studies_read_the_calibrated_file(tmp_path):
     """Doubling B in a replacement calibration file doubles a study's error (no private copies)."""
-    from plants.registry import SHARED_PARAMS, replacing_params
-    from studies.ips_loops import calibrated
+    from arcsec.plants.ips.loops import calibrated
+    from arcsec.plants.registry import SHARED_PARAMS, replacing_params
 
     text = SHARED_PARAMS["calibration"].read_text()
     doubled_file = tmp_path / "calibration.toml"
@@ -135,7 +139,7 @@ def test_iog_look_angle_findings(outcomes):
 
 
 def test_cache_hits_skip_the_study_and_misses_on_change(tmp_path, monkeypatch, fresh_runs):
-    from studies import crew_spectrum
+    from arcsec.studies.ips import crew_spectrum
 
     monkeypatch.setenv("ARCSEC_CACHE_DIR", str(tmp_path))
     first = run_named("crew-spectrum", use_cache=True)
@@ -157,10 +161,14 @@ def test_every_table_caption_names_units(outcomes):
             assert "(" in caption, f"{o.name}: caption without units: {caption}"
 
 
-def test_every_study_runs_as_a_script():
-    import inspect
+def test_every_study_declares_its_shape_and_runs_as_a_module(tmp_path):
+    import subprocess
+    import sys
 
     for name, module in STUDIES.items():
-        source = inspect.getsource(module)
-        assert 'if __name__ == "__main__":' in source and "main_for(NAME)" in source, name
         assert module.NAME == name and module.REPRODUCES and module.TITLE
+        assert callable(module.run) and dataclasses.is_dataclass(module.Config), name
+    done = subprocess.run([sys.executable, "-m", "arcsec.studies", "gain-functions", "--out",
+                           str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "gain-functions" / "result.json").is_file()
