@@ -22,7 +22,7 @@ the elongation limit.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -33,6 +33,7 @@ from arcsec.design.loops import Gyro, Torquer
 from arcsec.plants.ips.gains import table_gains
 from arcsec.plants.ips.loops import SensorActuator, calibrated
 from arcsec.plants.ips.slew_control import EigenaxisSlew, SlewController, TanhProfile
+from arcsec.plants.ips.slewing_linear import TELESCOPES
 from arcsec.plants.ips.slewing_nonlinear import SlewingBodies, SlewingModel
 from arcsec.plants.ips.slewing_sim import simulate, slew_metrics, slew_series, small_angle_limit_rad
 from arcsec.plants.registry import plant_params
@@ -67,9 +68,11 @@ class Config:
     and step cap (s); the elongation limit (m); the payload sweep (fractions along
     slewing -> baseline telescope, axis, loop bandwidth in Hz for Table 2-4 gains)."""
 
-    telescopes: tuple[str, ...] = ("slewing", "baseline")
-    profiles: tuple[int, ...] = (1, 2)
-    axes: tuple[str, ...] = ("-y", "45deg", "45deg-per-axis")
+    telescopes: tuple[str, ...] = field(default=("slewing", "baseline"),
+                                        metadata={"choices": TELESCOPES})
+    profiles: tuple[int, ...] = field(default=(1, 2), metadata={"choices": tuple(PROFILES)})
+    axes: tuple[str, ...] = field(default=("-y", "45deg", "45deg-per-axis"),
+                                  metadata={"choices": tuple(AXES)})
     window_s: float = 50.0
     window_dt_s: float = 0.25
     full_dt_s: float = 0.5
@@ -78,7 +81,7 @@ class Config:
     max_step_s: float = 0.05
     elongation_limit_m: float = 0.1016
     sweep_fractions: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5)
-    sweep_axis: str = "45deg"
+    sweep_axis: str = field(default="45deg", metadata={"choices": tuple(AXES)})
     sweep_bandwidth_hz: float = 2.0
 
 
