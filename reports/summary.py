@@ -23,7 +23,7 @@ from arcsec.reports.labels import label
 
 TRADE_STUDY = "ips-trade"
 #: The ips-trade table the summary reads (one constant, so the key can change).
-SUMMARY_TABLE = "trade"
+SUMMARY_TABLE = "summary"
 BUDGET_STUDY = "pointing-budget"
 BUDGET_TABLE = "summary"
 BUDGET_FIGURE = "rpe_budget"
