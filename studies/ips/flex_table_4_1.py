@@ -149,11 +149,22 @@ def _fp_consistency(result: StudyResult) -> None:
     result.comparisons.append(SeedComparison(
         "H14 FP 8 Hz translational stiffness (m3/4)(2 pi 8)^2", 2.313e6, K8, "N/m", 1e-3,
         "L3441-3444"))
-    result.notes.append(
-        "FP 8 Hz: only 1.173e8 N*m/rad (= J3y (2 pi 8)^2) agrees with both the 8 Hz and the "
-        f"2.313e6 N/m of the same case; 1.44e8 (text) implies {implied[1.44e8]:.2f} Hz and "
-        f"1.73e8 (Table 4-1) {implied[1.73e8]:.2f} Hz, so 1.73 is an OCR or typing slip for "
-        "1.173, and 1.173e8 is the calibration target.")
+    result.notes.append(_fp_8hz_note(implied))
+
+
+def _fp_8hz_note(implied: dict[float, float]) -> str:
+    """Which of the seed's FP rotational stiffnesses (N*m/rad) gives 8 Hz with our J3y."""
+    sources = {1.44e8: "text", 1.73e8: "Table 4-1", 1.173e8: "J3y (2 pi 8)^2"}
+    agree = [k for k, f in implied.items() if abs(f / 8.0 - 1) <= 1e-3]
+    others = "; ".join(f"{k:.4g} ({sources[k]}) implies {f:.2f} Hz"
+                       for k, f in implied.items() if k not in agree)
+    if agree == [1.173e8]:
+        return ("FP 8 Hz: only 1.173e8 N*m/rad (= J3y (2 pi 8)^2) agrees with both the 8 Hz "
+                f"and the 2.313e6 N/m of the same case; {others}, so 1.73 is an OCR or typing "
+                "slip for 1.173, and 1.173e8 is the calibration target.")
+    return ("FP 8 Hz: with the J3y in use " + (
+        ", ".join(f"{k:.4g}" for k in agree) + " N*m/rad gives 8 Hz" if agree else
+        "none of the seed's rotational stiffness values gives 8 Hz") + f" ({others}).")
 
 
 def _margins(sa: SensorActuator, factors) -> pd.DataFrame:
@@ -244,8 +255,11 @@ def run(config: Config) -> StudyResult:
         rec = _report_row(row, s, a)
         records.append(rec)
         result.comparisons += _comparisons(row, rec, row.bandwidth_hz / 20)
-    result.notes.append("FP case 3 translational stiffness: the seed's 3.6e4 N/m is m3 (2 pi "
-                        "0.5)^2, the total; the table compares the per-isolator 9.04e3 N/m.")
+    m3 = plant_params("fp")["mass.m3"]
+    result.notes.append(f"FP case 3 translational stiffness: m3 (2 pi 0.5)^2 = "
+                        f"{m3 * math.pi ** 2:.3g} N/m is the total (the seed prints 3.6e4 "
+                        "N/m); the table compares the per-isolator quarter, "
+                        f"{m3 * math.pi ** 2 / 4:.3g} N/m.")
     table = pd.DataFrame(records)
     result.add_table("table_4_1", "Table 4-1: interface frequency (Hz) and stiffness (N*m/rad; "
                      "FP translational N/m per isolator) for neutral stability or +-1 arcsec, "

@@ -225,9 +225,9 @@ def _run(config: Config) -> StudyResult:
                        requirement=config.requirement_arcsec)
     fig.axes[0].set_xscale("log")
     result.figures["coulomb"] = fig
-    result.notes.extend(_notes(config, result))
     exact = {o: peak_los_arcsec(bench.closed(o, 0.0).sys, bench.sa.profile(crew_direction(0.0)))
              for o in OPTIONS}
+    result.notes.extend(_notes(config, result, exact))
     grid = {o: bench.increment(o, 0.0, 0.0, 0.0).crew_peak_arcsec for o in OPTIONS}
     result.notes.append(
         f"Crew-only peaks on the uniform {config.step_s * 1e3:g} ms grid of the friction runs "
@@ -256,7 +256,15 @@ def _rigid_step_peak_arcsec(option: str) -> float:
     return max(peaks) * ARCSEC_PER_RAD
 
 
-def _notes(cfg: Config, result: StudyResult) -> list[str]:
+#: The flex-lead harness stiffness range assumed typical (N*m/rad), for the harness note.
+FLEX_LEAD_NM_PER_RAD = (1.0, 10.0)
+
+
+def _notes(cfg: Config, result: StudyResult, crew_peak: dict[str, float]) -> list[str]:
+    """The notes; every conclusion in them is chosen by the numbers of ``result``'s tables.
+
+    ``crew_peak``: crew-only peak LOS error per option (arcsec, exact jumps).
+    """
     cycles = result.tables["limit_cycles"][1]
     causes = result.tables["limit_cycle_causes"][1]
     summary = {o: result.tables[f"summary_{o}"][1].set_index("effect") for o in OPTIONS}
@@ -266,12 +274,11 @@ def _notes(cfg: Config, result: StudyResult) -> list[str]:
         "per hinge axis (ball-bearing gimbals of this size, 1-5 N*m), viscous c = "
         f"{cfg.viscous_nominal_nms:g} N*m*s/rad (lubricant drag; back-EMF damping of a "
         "current-driven torquer is negligible), harness k_w = "
-        f"{cfg.harness_nominal_nm_per_rad:g} N*m/rad (flex-lead harness, 1-10 N*m/rad), "
+        f"{cfg.harness_nominal_nm_per_rad:g} N*m/rad (flex-lead harness, "
+        f"{FLEX_LEAD_NM_PER_RAD[0]:g}-{FLEX_LEAD_NM_PER_RAD[1]:g} N*m/rad), "
         f"breakaway Fs = {cfg.breakaway_ratio:g} Fc. All are assumptions, not seed values.",
         "Rule: each effect alone may add the requirement to the LOS APE (its increment over "
-        "the crew-only error on the same grid). The combined rule (crew plus friction <= 1 "
-        "arcsec) leaves nothing: the nominal IOG crew error is the 1 arcsec calibration "
-        "point and the SEPB with 3.2 cm offset already exceeds it in this model.",
+        "the crew-only error on the same grid). " + _combined_rule_note(cfg, crew_peak),
     ]
     parts = []
     for option in GIMBAL_OPTIONS:
@@ -282,11 +289,10 @@ def _notes(cfg: Config, result: StudyResult) -> list[str]:
                      f"{row.nominal_level:g} N*m; {small.increment_ape_arcsec / small.level:.3g} "
                      f"arcsec per N*m at small Fc, rigid-axis torque-step peak "
                      f"{_rigid_step_peak_arcsec(option):.3g} arcsec per N*m)")
-    notes.append("Coulomb friction dominates: the allowable Fc is " + "; ".join(parts) + ". The "
-                 "bearing passes the orbiter's crew-induced motion to the telescope as a torque "
-                 "of size Fc whose sign follows the relative rate, and the low-bandwidth loops "
-                 "reject it only slowly. Meeting the allowable needs friction compensation or a "
-                 "far smaller bearing torque than assumed.")
+    notes.append(_dominance_note(summary) + ": the allowable Fc is " + "; ".join(parts)
+                 + ". The bearing passes the orbiter's crew-induced motion to the telescope as "
+                 "a torque of size Fc whose sign follows the relative rate. "
+                 + _coulomb_verdict(summary))
     for option in GIMBAL_OPTIONS:
         rows = cycles[cycles.option == option]
         live = rows[rows.sim_sustained]
@@ -323,25 +329,87 @@ def _notes(cfg: Config, result: StudyResult) -> list[str]:
         iog = causes[causes.option == option].groupby("variant").stable_cycles.sum()
         gone = [v for v, n in iog.items() if n == 0]
         kept = [v for v, n in iog.items() if n > 0 and v != "nominal"]
+        stiff = [v for v in gone if v.startswith("suspension")]
         notes.append(f"{option.upper()} limit-cycle cause (describing function): cycles remain "
                      f"with {', '.join(kept) or 'no variant'}; they vanish with "
-                     f"{', '.join(gone) or 'no variant'}. The soft IOG suspension puts pedestal "
-                     "modes inside the loop bandwidth, so the closed loop makes the bearing "
-                     "port active (Re G < 0 where G is real).")
+                     f"{', '.join(gone) or 'no variant'}."
+                     + (f" Stiffening the suspension ({stiff[0]}) removes them: the soft IOG "
+                        "suspension puts pedestal modes inside the loop bandwidth, so the "
+                        "closed loop makes the bearing port active (Re G < 0 where G is real)."
+                        if stiff and iog.get("nominal", 0) > 0 else ""))
     iog = summary["iog"]
     crossing = cycles[cycles.option == "iog"].dropna(subset=["df_G_real_rad_s_per_nm"])
     nyquist = crossing.loc[crossing.df_G_real_rad_s_per_nm.idxmin()]
+    viscous = iog.loc["viscous"]
+    limit, allowable = viscous.stability_limit_level, viscous.allowable_level
+    nyquist_c = -1 / nyquist.df_G_real_rad_s_per_nm
+    harness = {o: summary[o].loc["harness"] for o in OPTIONS}
     notes.append(
-        "Viscous bearing friction is harmless at the assumed level but destabilises the IOG "
-        f"from c = {iog.loc['viscous'].stability_limit_level:.3g} N*m*s/rad (eigenvalue "
-        f"bisection; by Nyquist c = -1/G(jw) = {-1 / nyquist.df_G_real_rad_s_per_nm:.3g} at "
-        f"the negative real crossing of hinge axis {nyquist.hinge_axis}, whose port the loop "
-        f"makes active); the 1 arcsec allowable ({iog.loc['viscous'].allowable_level:.3g}) "
-        "falls just below it. Harness "
-        f"springs: allowable {iog.loc['harness'].allowable_level:.3g} (IOG), "
-        f"{summary['sepb'].loc['harness'].allowable_level:.3g} (SEPB) and "
-        f"{summary['fp'].loc['harness'].allowable_level:.3g} N*m/rad (FP, across the "
-        "suspension, set by stability), far above flex-lead levels.")
+        f"Viscous bearing friction is {_harm(viscous)} at the assumed level "
+        f"({viscous.nominal_level:g} N*m*s/rad, allowable {allowable:.3g}, margin "
+        f"{viscous.margin_allowable_over_nominal:.2g}); "
+        + (f"it destabilises the IOG from c = {limit:.3g} N*m*s/rad (eigenvalue bisection; by "
+           f"Nyquist c = -1/G(jw) = {nyquist_c:.3g} at the negative real crossing of hinge "
+           f"axis {nyquist.hinge_axis}, whose port the loop makes active); the 1 arcsec "
+           f"allowable is {allowable / limit:.2f} of that limit (set by "
+           f"{viscous.allowable_set_by})"
+           if math.isfinite(limit) else "no viscous level on the grid destabilises the IOG")
+        + ". Harness springs: allowable "
+        + ", ".join(f"{h.allowable_level:.3g} ({o.upper()}: {h.allowable_set_by})"
+                    for o, h in harness.items())
+        + " N*m/rad (the FP spring acts across the suspension), "
+        + _against_flex_leads(min(h.allowable_level for h in harness.values())) + ".")
     notes.append("Floated Pallet: no gimbal bearing, so Coulomb and viscous friction are absent; "
                  "CMG gimbal friction is inside the CMG gimbal-rate loop and out of scope.")
     return notes
+
+
+def _combined_rule_note(cfg: Config, crew_peak: dict[str, float]) -> str:
+    """Whether a combined rule (crew plus friction within the requirement) leaves room."""
+    req = cfg.requirement_arcsec
+    full = [o for o in GIMBAL_OPTIONS if crew_peak[o] >= req * (1 - 1e-6)]
+    peaks = ", ".join(f"{o.upper()} {crew_peak[o]:.4g}" for o in GIMBAL_OPTIONS)
+    if full:
+        return (f"The combined rule (crew plus friction <= {req:g} arcsec) leaves nothing for "
+                f"{', '.join(o.upper() for o in full)}: the crew-only peak is already at or "
+                f"above the requirement ({peaks} arcsec).")
+    return (f"A combined rule (crew plus friction <= {req:g} arcsec) would leave "
+            + ", ".join(f"{o.upper()} {req - crew_peak[o]:.3g}" for o in GIMBAL_OPTIONS)
+            + f" arcsec (crew-only peaks {peaks} arcsec); the table uses the per-effect rule.")
+
+
+def _dominance_note(summary: dict[str, pd.DataFrame]) -> str:
+    """Which effect has the least margin (allowable / nominal) on the gimbal options."""
+    least = {o: summary[o].loc[list(EFFECTS)].margin_allowable_over_nominal.idxmin()
+             for o in GIMBAL_OPTIONS}
+    effects = set(least.values())
+    if effects == {"coulomb"}:
+        return "Coulomb friction dominates (the least margin of the three effects)"
+    return "Least margin of the three effects: " + ", ".join(
+        f"{o.upper()} {e}" for o, e in least.items()) + "; Coulomb friction"
+
+
+def _coulomb_verdict(summary: dict[str, pd.DataFrame]) -> str:
+    """Whether the assumed bearing torque meets its allowable on each gimbal option."""
+    short = [o for o in GIMBAL_OPTIONS if summary[o].loc["coulomb"].margin_allowable_over_nominal
+             < 1]
+    if short:
+        return (f"{', '.join(o.upper() for o in short)}: the assumed Fc exceeds the allowable, "
+                "so meeting it needs friction compensation or a smaller bearing torque than "
+                "assumed.")
+    return "The assumed Fc is within the allowable on both gimbal options."
+
+
+def _harm(row: pd.Series) -> str:
+    """'harmless' when the assumed level is within its allowable, else 'not harmless'."""
+    return "harmless" if row.margin_allowable_over_nominal >= 1 else "not harmless"
+
+
+def _against_flex_leads(allowable: float) -> str:
+    """The least harness allowable (N*m/rad) against the assumed flex-lead range."""
+    lo, hi = FLEX_LEAD_NM_PER_RAD
+    if allowable > 10 * hi:
+        return f"far above flex-lead levels ({lo:g}-{hi:g} N*m/rad)"
+    if allowable > hi:
+        return f"above flex-lead levels ({lo:g}-{hi:g} N*m/rad)"
+    return f"within or below flex-lead levels ({lo:g}-{hi:g} N*m/rad)"

@@ -72,10 +72,7 @@ def run(config: Config) -> StudyResult:
                      pd.DataFrame(shapes))
     first = table[table.bandwidth_hz == config.bandwidths_hz[0]].peak_arcsec.to_numpy()
     slope = np.diff(first) / np.diff(np.asarray(config.arms_m))
-    result.notes.append(
-        f"Growth with moment arm slows: {slope[0]:.3g} arcsec/m at the shortest arms, "
-        f"{slope[-1]:.3g} arcsec/m at the longest (the seed: it approaches a maximum); no "
-        f"interior maximum up to {config.arms_m[-1]:g} m.")
+    result.notes.append(_arm_note(slope, pd.DataFrame(shapes), config.arms_m[-1]))
     falls = all((table[table.moment_arm_m == a].sort_values("bandwidth_hz").peak_arcsec.diff()
                  .dropna() < 0).all() for a in config.arms_m)
     result.notes.append(f"Error falls with bandwidth at every arm: {'yes' if falls else 'no'} "
@@ -87,3 +84,15 @@ def run(config: Config) -> StudyResult:
             0.0, "L2797-2819", "no numbers survive in the OCR; only the shapes are checked",
             status=NOT_REPRODUCIBLE))
     return result
+
+
+def _arm_note(slope: np.ndarray, maxima: pd.DataFrame, longest_m: float) -> str:
+    """How the error grows with moment arm, read from the slopes (arcsec/m) and the maxima."""
+    trend = "slows" if abs(slope[-1]) < abs(slope[0]) else "does not slow"
+    inner = maxima[maxima.interior_maximum]
+    peak = (f"no interior maximum up to {longest_m:g} m" if inner.empty else
+            "an interior maximum at " + ", ".join(
+                f"{r.arm_at_max_m:g} m ({r.bandwidth_hz:g} Hz)" for r in inner.itertuples()))
+    return (f"Growth with moment arm {trend}: {slope[0]:.3g} arcsec/m at the shortest arms, "
+            f"{slope[-1]:.3g} arcsec/m at the longest (the seed: it approaches a maximum); "
+            f"{peak}.")

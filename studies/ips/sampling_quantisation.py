@@ -155,8 +155,13 @@ def _sweep(design: OptionDesign, config: Config) -> list[dict]:
     return rows
 
 
-def _option(design: OptionDesign, config: Config, result: StudyResult) -> tuple[list, list]:
-    """Tables and notes of one option; returns its margin and quantisation-check rows."""
+def _option(design: OptionDesign, config: Config,
+            result: StudyResult) -> tuple[list, list, float]:
+    """Tables and notes of one option.
+
+    Returns its margin rows, quantisation-check rows and the allowable gyro pulse
+    weight in the nonlinear crew run (rad).
+    """
     option, channel = design.option, design.critical_channel
     axis = design.sampler.loop.actuator_inputs[channel]
     fs, rates = design_rates(design, config)
@@ -210,7 +215,7 @@ def _option(design: OptionDesign, config: Config, result: StudyResult) -> tuple[
         _check_row(design, fs, 0.0, c.torque_step_for_requirement_model_nm, config,
                    "torque alone, white-model allowable step"),
         _check_row(design, fs, gyro_step, torque_step, config, "both at nominal steps")]
-    return margin_rows, check_rows
+    return margin_rows, check_rows, c.gyro_step_for_requirement_rad
 
 
 def run(config: Config) -> StudyResult:
@@ -220,11 +225,11 @@ def run(config: Config) -> StudyResult:
 
 def _run(config: Config) -> StudyResult:
     result = StudyResult(NAME, TITLE, REPRODUCES, config_dict(config))
-    sweep_rows, margin_rows, check_rows = [], [], []
+    sweep_rows, margin_rows, check_rows, gyro_allowable = [], [], [], {}
     for option in progress(config.options, "options"):
         design = nominal_design(option)
         sweep_rows += _sweep(design, config)
-        margins, checks = _option(design, config, result)
+        margins, checks, gyro_allowable[option] = _option(design, config, result)
         margin_rows += margins
         check_rows += checks
     sweep = pd.DataFrame(sweep_rows)
@@ -249,8 +254,20 @@ def _run(config: Config) -> StudyResult:
                            logy=logy)
         fig.axes[0].set_xscale("log")
         result.figures[key] = fig
-    result.notes += NOTES
+    result.notes += NOTES[:3] + [_pulse_note(gyro_allowable)] + NOTES[3:]
     return result
+
+
+def _pulse_note(allowable_rad: dict[str, float]) -> str:
+    """The allowable gyro pulse weights (rad per option) of the nonlinear crew runs, in words."""
+    arcsec = {o: a * ARCSEC_PER_RAD for o, a in allowable_rad.items()}
+    lo, hi = min(arcsec.values()), max(arcsec.values())
+    spread = ("all within 10 % of each other" if hi <= 1.1 * lo else
+              f"{hi / lo:.2g} times apart")
+    return ("Allowable gyro pulse weight in the nonlinear crew run: "
+            + ", ".join(f"{o.upper()} {a:.3g} arcsec" for o, a in arcsec.items())
+            + f" ({spread}): a pulse-counting gyro hides up to half a pulse "
+            f"({lo / 2:.3g}-{hi / 2:.3g} arcsec) of motion from the loop.")
 
 
 NOTES = [
@@ -267,8 +284,6 @@ NOTES = [
     "are smaller than the allowable steps, the quantisers act as dead zones and the loop is "
     "blind until the error reaches half a step; the nonlinear crew run then governs the "
     "allowable steps (quantisation_check table: ratio of simulated to model RMS).",
-    "All three options allow a gyro pulse weight of about 2 arcsec in the nonlinear crew run: "
-    "a pulse-counting gyro hides up to half a pulse (1 arcsec) of motion from the loop.",
     "Assumed constants (not in the seed): nominal rate, delay, gyro pulse weight, DAC bits, "
     "full scales, budget share and phase-loss allowance are Config fields; the module "
     "docstring gives their sources. Stability can come and go with rate (phase-stabilised "

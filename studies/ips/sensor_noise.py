@@ -193,6 +193,8 @@ def _run(config: Config) -> StudyResult:
 def _notes(config: Config, nominal: dict[str, NoiseContribution], mc: pd.DataFrame) -> list[str]:
     arw = {o: nominal[o].sources[0] for o in OPTIONS}
     n_arcsec = config.gyro_arw_deg_per_sqrt_h * RAD_PER_DEG_PER_SQRT_H * ARCSEC_PER_RAD
+    walk = n_arcsec * np.sqrt(config.window_s / 3)
+    spread = max(abs(arw[o].rpe_x_arcsec / walk - 1) for o in OPTIONS)
     notes = [
         "Nominal noise levels are assumptions, not seed values (the seed gives none): gyro "
         f"angle random walk {config.gyro_arw_deg_per_sqrt_h:g} deg/sqrt(h) "
@@ -206,32 +208,28 @@ def _notes(config: Config, nominal: dict[str, NoiseContribution], mc: pd.DataFra
         f"{config.cmg_noise_nm_per_sqrt_hz:g} N*m/sqrt(Hz), a 1e-5 rad/s/sqrt(Hz) gimbal-rate "
         "noise on a 1000 N*m*s rotor. All ASDs are two-sided (one-sided = sqrt(2) x). The "
         "allowable levels are the result; the margins scale with whatever level is assumed.",
-        "Gyro angle random walk dominates the RPE of every option. The loops follow the "
-        "integrated gyro noise: the LOS random walk is exactly the gyro's (rate "
-        f"{arw['iog'].random_walk_arcsec_per_sqrt_s / np.sqrt(2):.4g} arcsec/sqrt(s) per axis "
-        f"= N), and its RPE per axis is close to the pure random walk's N sqrt(T/3) = "
-        f"{n_arcsec * np.sqrt(config.window_s / 3):.4g} arcsec (IOG "
-        f"{arw['iog'].rpe_x_arcsec:.4g}, SEPB {arw['sepb'].rpe_x_arcsec:.4g}, FP "
-        f"{arw['fp'].rpe_x_arcsec:.4g}). The allowable ARW is therefore nearly the same for "
-        "the three options and set by the window: N <= (1 arcsec - crew) / (3 sqrt(2T/3)).",
-        f"The APE is not bounded: with rate gyros only, the pointing error random-walks and "
-        f"its 1-sigma after {config.observation_s:g} s from an initialised attitude is "
-        f"{nominal['iog'].ape_arcsec:.3g} arcsec (two-axis), so meeting an absolute +-1 "
-        "arcsec over a long observation needs an absolute attitude sensor (star or fine "
-        "sun sensor) that this model does not contain. The budget here is on the RPE "
-        "(stability), as the seed's requirement is.",
+        _dominant_note(nominal) + " The loops follow the "
+        "integrated gyro noise: the LOS random walk is the gyro's (rate "
+        f"{arw['iog'].random_walk_arcsec_per_sqrt_s / np.sqrt(2):.4g} arcsec/sqrt(s) per axis; "
+        f"N = {n_arcsec:.4g}), and its RPE per axis against the pure random walk's "
+        f"N sqrt(T/3) = {walk:.4g} arcsec is "
+        + ", ".join(f"{o.upper()} {arw[o].rpe_x_arcsec:.4g}" for o in OPTIONS)
+        + f" arcsec ({spread:.1%} at most apart). Where it dominates, the allowable ARW is set "
+        "by the window: N <= (1 arcsec - crew) / (3 sqrt(2T/3)).",
+        _ape_note(config, nominal),
     ]
     for o in ("iog", "sepb"):
         c = nominal[o]
         room = config.requirement_arcsec - c.crew_peak_arcsec
         notes.append(
             f"{o.upper()}: the crew-motion peak alone is {c.crew_peak_arcsec:.4g} arcsec, "
-            f"leaving {room:.3g} arcsec for noise, so no noise level is allowable together "
-            "with crew motion at this design (" + (
-                "the 2 Hz IOG loop is calibrated to exactly 1 arcsec, H1" if o == "iog" else
-                "the project's SEPB is more sensitive to CM offset than the seed's, H9")
-            + "). The 'alone' column gives the noise-only allowable levels; a combined budget "
-            "needs a design with crew margin (higher bandwidth, smaller offset).")
+            f"leaving {room:.3g} arcsec for noise, so "
+            + ("no noise level is allowable together with crew motion at this design. The "
+               "'alone' column gives the noise-only allowable levels; a combined budget needs "
+               "a design with crew margin (higher bandwidth, smaller offset)."
+               if room <= 1e-6 * config.requirement_arcsec else
+               f"the noise 3-sigma RPE may take up to {room:.3g} arcsec with crew motion "
+               f"(at nominal levels it is {config.k_sigma * c.rpe_arcsec:.3g} arcsec)."))
     fp = nominal["fp"]
     notes.append(f"FP: crew peak {fp.crew_peak_arcsec:.3g} arcsec, noise 3-sigma RPE "
                  f"{config.k_sigma * fp.rpe_arcsec:.3g} arcsec: budget "
@@ -258,3 +256,29 @@ def _notes(config: Config, nominal: dict[str, NoiseContribution], mc: pd.DataFra
         "the error minus its mean over the trailing window; averaged over the position in "
         "the window a random walk's RPE variance is half as large (q T/6 vs q T/3).")
     return notes
+
+
+def _dominant_note(nominal: dict[str, NoiseContribution]) -> str:
+    """Which source has the largest 1-sigma RPE at its nominal level, per option."""
+    top = {o: max(c.sources, key=lambda x: x.rpe_arcsec).source for o, c in nominal.items()}
+    if len(set(top.values())) == 1:
+        source = next(iter(top.values()))
+        return f"{source[0].upper()}{source[1:]} dominates the RPE of every option."
+    return ("The largest RPE source differs between options: "
+            + ", ".join(f"{o.upper()} {src}" for o, src in top.items()) + ".")
+
+
+def _ape_note(config: Config, nominal: dict[str, NoiseContribution]) -> str:
+    """Whether the APE is bounded: unbounded when some option's LOS error random-walks."""
+    walking = [o for o, c in nominal.items() if c.random_walk_arcsec_per_sqrt_s > 0]
+    if not walking:
+        return ("The APE is bounded: no option's pointing error random-walks at the nominal "
+                "levels. The budget here is on the RPE (stability), as the seed's "
+                "requirement is.")
+    return (f"The APE is not bounded: with rate gyros only, the pointing error random-walks "
+            f"({', '.join(o.upper() for o in walking)}) and its 1-sigma after "
+            f"{config.observation_s:g} s from an initialised attitude is "
+            f"{nominal[walking[0]].ape_arcsec:.3g} arcsec ({walking[0].upper()}, two-axis), so "
+            "meeting an absolute +-1 arcsec over a long observation needs an absolute attitude "
+            "sensor (star or fine sun sensor) that this model does not contain. The budget "
+            "here is on the RPE (stability), as the seed's requirement is.")

@@ -965,14 +965,7 @@ def _shear_note(sims: pd.DataFrame, derived: pd.DataFrame, config: Config) -> st
 
 def _notes(claims: pd.DataFrame, designs: dict, tables: dict, sims: pd.DataFrame,
            config: Config) -> list[str]:
-    opt1, opt2, pinned = OPTIONS
-    s1, s2 = (designs[o][1].sensitivity for o in (opt1, opt2))
-    damping, derived = tables["damping_sensitivity"][1], tables["derived"][1]
-    low = damping[(damping.option == opt1)].iloc[0]
-    clamped = damping[(damping.option == opt2)].dropna()
-    modes = tables["modes"][1]
-    body_hz = modes[(modes.variant == opt2) & (modes.dominant_state == "gondola_theta")
-                    ].freq_hz.iloc[0]
+    """The model choices, then the two options' findings, each conclusion read from the numbers."""
     return [
         "Model choices: planar linear pendulum (plants.leveling); ideal capsule tilt sensor "
         "(inertial vertical); actuator command sampled at "
@@ -982,38 +975,81 @@ def _notes(claims: pd.DataFrame, designs: dict, tables: dict, sims: pd.DataFrame
         "assumed (leveling.toml); no structural flexibility, friction or sensor noise (the "
         "seed gives none). Swings are shroud (train) amplitudes; the hold runs start in the "
         "closed-loop train mode, the capture runs switch the loop on during a free swing.",
+        _option1_note(claims, designs, tables),
+        _shear_note(sims, tables["derived"][1], config),
+        _option2_note(claims, designs, tables, config),
+    ]
+
+
+def _held(swing_deg: float, swings_arcmin: tuple[float, ...]) -> str:
+    """Which of the configured swings (arcmin) a largest held swing (deg) covers, in words."""
+    held = [s for s in swings_arcmin if s / 60 <= swing_deg]
+    failed = [s for s in swings_arcmin if s / 60 > swing_deg]
+    words = []
+    if held:
+        words.append("holds " + ", ".join(f"{s:g}" for s in sorted(held)) + " arcmin")
+    if failed:
+        words.append("fails " + ", ".join(f"{s:g}" for s in sorted(failed)) + " arcmin")
+    return " and ".join(words)
+
+
+def _option1_note(claims: pd.DataFrame, designs: dict, tables: dict) -> str:
+    opt1 = next(iter(OPTIONS))
+    s1 = designs[opt1][1].sensitivity
+    damping = tables["damping_sensitivity"][1]
+    low = damping[(damping.option == opt1)].iloc[0]
+    binding = claims["binding_0.01deg"][opt1]
+    needs = low.sensitivity_at_train_mode > 1.05 * s1
+    return (
         f"Option 1 (torque motor): the PID crosses over at {designs[opt1][1].crossover_hz:g} "
-        f"Hz and leaves |S| = {s1:.2g} at the 22-s train mode; the limit is the torque: "
-        f"holding the capsule needs {claims.actuator_per_deg[opt1]:.0f} N*m per degree of "
-        "swing (its weight times d times the apparent tilt), so the seed's 400 N*m holds "
-        f"{claims['swing_within_0.01deg_deg'][opt1]:.2f} deg within 0.01 deg. This needs "
-        "the chain damping of the default; at "
-        f"{low.modal_damping:g} the best robust PID only reaches |S| = "
-        f"{low.sensitivity_at_train_mode:.2g} (0.01 deg up to {low['swing_for_0.01deg_deg']:.2f}"
-        " deg), because the lightly damped zeros of the gondola mode set the phase the "
-        "integral action may have there.",
-        _shear_note(sims, derived, config),
+        f"Hz and leaves |S| = {s1:.2g} at the train mode; the 0.01 deg limit is the "
+        f"{binding}: holding the capsule needs {claims.actuator_per_deg[opt1]:.0f} N*m per "
+        "degree of swing (its weight times d times the apparent tilt), so the option holds "
+        f"{claims['swing_within_0.01deg_deg'][opt1]:.2f} deg within 0.01 deg. "
+        + (f"This needs the chain damping of the default; at {low.modal_damping:g} the best "
+           f"robust PID only reaches |S| = {low.sensitivity_at_train_mode:.2g} (0.01 deg up to "
+           f"{low['swing_for_0.01deg_deg']:.2f} deg), because the lightly damped zeros of the "
+           "gondola mode set the phase the integral action may have there."
+           if needs else
+           f"At a chain damping of {low.modal_damping:g} the best robust PID still reaches "
+           f"|S| = {low.sensitivity_at_train_mode:.2g} (0.01 deg up to "
+           f"{low['swing_for_0.01deg_deg']:.2f} deg)."))
+
+
+def _option2_note(claims: pd.DataFrame, designs: dict, tables: dict, config: Config) -> str:
+    _, opt2, pinned = OPTIONS
+    s2 = designs[opt2][1].sensitivity
+    clamped = tables["damping_sensitivity"][1]
+    clamped = clamped[clamped.option == opt2].dropna()
+    modes = tables["modes"][1]
+    body_hz = modes[(modes.variant == opt2) & (modes.dominant_state == "gondola_theta")
+                    ].freq_hz.iloc[0]
+    crossover = designs[opt2][1].crossover_hz
+    fine, req = claims["swing_within_0.01deg_deg"], claims["swing_within_0.1deg_deg"]
+    per_deg = claims.actuator_per_deg[opt2]
+    stroke_deg = config.stroke_m / per_deg
+    spread = clamped.sensitivity_at_train_mode.max() / clamped.sensitivity_at_train_mode.min()
+    return (
         "The 0.01 deg claim for option 2. Pinned joint (the reference's reading): the "
         "capsule hangs along the apparent vertical whatever the offset, so holding it "
         f"takes {claims.actuator_per_deg[pinned]:.1f} m of stroke per degree of swing (in "
         "the closed-loop train mode) and the loop holds 0.01 deg only up to "
-        f"{claims['swing_within_0.01deg_deg'][pinned] * 60:.2g} arcmin: it fails for any "
-        "flight-like swing. Clamped capsule (the seed's hardware, hub bolted to the payload "
+        f"{fine[pinned] * 60:.2g} arcmin: it {_held(fine[pinned], config.swings_arcmin)}. "
+        "Clamped capsule (the seed's hardware, hub bolted to the payload "
         "support): the offset re-balances the gondola-capsule body about the shroud joint, "
-        f"{claims.actuator_per_deg[opt2]:.3f} m per degree, so the stroke suffices up to "
-        f"{config.stroke_m / claims.actuator_per_deg[opt2]:.2f} deg and speed and thrust "
-        "beyond; here the limit is the loop: the clamped body's mode at "
-        f"{body_hz:.2f} Hz is almost cancelled by a zero whose order against the pole flips within "
-        "+-20 % capsule inertia, so a robust PID must cross over below it "
-        f"({designs[opt2][1].crossover_hz:g} Hz) and leaves |S| = {s2:.2g} at the train "
-        "mode. The claim holds for swings up to "
-        f"{claims['swing_within_0.01deg_deg'][opt2] * 60:.2g} arcmin and fails for the "
-        "10-20 arcmin seen in flight and the 1 deg design limit; the 0.1 deg requirement "
-        f"holds up to {claims['swing_within_0.1deg_deg'][opt2]:.2f} deg "
-        f"({claims['binding_0.1deg'][opt2]}-limited). More chain damping does not help: "
-        f"|S| stays within {clamped.sensitivity_at_train_mode.min():.2g}-"
-        f"{clamped.sensitivity_at_train_mode.max():.2g} for damping ratios up to "
-        f"{clamped.modal_damping.max():g} (damping_sensitivity); 0.01 deg with option 2 "
-        "needs more than a PID on the capsule tilt, e.g. gondola or shroud rate feedback "
-        "around that mode.",
-    ]
+        f"{per_deg:.3f} m per degree, so the stroke suffices up to {stroke_deg:.2f} deg; "
+        f"the 0.01 deg limit is the {claims['binding_0.01deg'][opt2]}"
+        + (f": the clamped body's mode at {body_hz:.2f} Hz is almost cancelled by a zero, so "
+           f"the robust PID crosses over below it ({crossover:g} Hz)"
+           if crossover < body_hz else f" (crossover {crossover:g} Hz, body mode "
+           f"{body_hz:.2f} Hz)")
+        + f" and leaves |S| = {s2:.2g} at the train mode. The claim holds for swings up to "
+        f"{fine[opt2] * 60:.2g} arcmin: it {_held(fine[opt2], config.swings_arcmin)}; the "
+        f"0.1 deg requirement holds up to {req[opt2]:.2f} deg "
+        f"({claims['binding_0.1deg'][opt2]}-limited). Chain damping ratios up to "
+        f"{clamped.modal_damping.max():g} (damping_sensitivity) keep |S| within "
+        f"{clamped.sensitivity_at_train_mode.min():.2g}-"
+        f"{clamped.sensitivity_at_train_mode.max():.2g}"
+        + (": more chain damping does not help, and 0.01 deg with option 2 needs more than a "
+           "PID on the capsule tilt, e.g. gondola or shroud rate feedback around that mode."
+           if spread < 1.5 and fine[opt2] < max(config.swings_arcmin) / 60 else "."))

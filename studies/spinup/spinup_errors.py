@@ -240,10 +240,14 @@ def _ranger_spinup(result: StudyResult) -> None:
     result.add_table("ranger_spinup", f"Ranger spin-up errors (rad) for gamma = {gamma:g} rad, "
                      f"omega0 = {w0:g} rad/s, t1 = {t1:g} s: closed forms, nonlinear rigid-body "
                      "run, and the seed's K's (seed_rad)", pd.DataFrame(rows))
+    instant = instantaneous_spinup_error(RANGER_LAM, RANGER_SPIN, gamma, w0)
+    tilt = abs(err.momentum_direction)
     result.notes.append(
-        "Eq (37)'s t1 -> 0 estimate is called 'usually the lowest value' (L741-747), but for "
-        f"Ranger it gives {instantaneous_spinup_error(RANGER_LAM, RANGER_SPIN, gamma, w0):.5f}"
-        f" rad, above the t1 = {t1:g} s momentum tilt {abs(err.momentum_direction):.5f} rad.")
+        "Eq (37)'s t1 -> 0 estimate is called 'usually the lowest value' (L741-747); for "
+        f"Ranger it gives {instant:.5f} rad, "
+        + ("above" if instant > tilt else "at or below")
+        + f" the t1 = {t1:g} s momentum tilt {tilt:.5f} rad"
+        + (", so it is not the lowest there." if instant > tilt else "."))
 
 
 def _spinup_cases(config: Config, result: StudyResult) -> None:
@@ -306,13 +310,15 @@ def _spinup_profiles(config: Config, result: StudyResult) -> None:
                      f"same spin in t1 = {t1:g} s (gamma = {gamma:g} rad, omega0 = {w0:g} rad/s); "
                      "angles rad, times s", frame)
     ranger = frame[frame["body"] == "Ranger"].iloc[[0, -1]]
+    verdict = {q: "conservative" if ranger[c].iloc[1] <= ranger[c].iloc[0] else "not conservative"
+               for q, c in (("tilt", "momentum_tilt_rad"), ("wobble", "wobble_rad"))}
     result.notes.append(
         "Section III-C calls the constant-torque closed forms conservative against an early-"
         "peaking (cold-gas) torque. For Ranger a blow-down time of t1/4 moves the momentum "
         f"tilt from {ranger['momentum_tilt_rad'].iloc[0]:.5f} to "
         f"{ranger['momentum_tilt_rad'].iloc[1]:.5f} rad and the wobble from "
         f"{ranger['wobble_rad'].iloc[0]:.5f} to {ranger['wobble_rad'].iloc[1]:.5f} rad: "
-        "conservative for the tilt, not for the wobble.")
+        f"{verdict['tilt']} for the tilt, {verdict['wobble']} for the wobble.")
 
 
 # ----------------------------------------------------------------------------------------
@@ -532,12 +538,17 @@ def _scout(result: StudyResult) -> None:
         _last_digit_tolerance(0.23, 2, 0.5), "Appendix C, L2203-2207"))
     values = SCOUT_TABLE_C1.iloc[:, 1:].to_numpy().ravel()
     values = values[~np.isnan(values)]
+    stacked = SCOUT_TABLE_C1.set_index(SCOUT_TABLE_C1.columns[0]).stack()
+    flight, component = stacked.idxmax()
+    where = component.removesuffix("_deg").replace("_", " ").replace("stage", "stage ")
+    stage3 = float(np.nanmean(SCOUT_TABLE_C1[["stage3_pitch_deg", "stage3_yaw_deg"]]))
     result.notes.append(
         f"Table C-1: {int((values > 0.2).sum())} of {values.size} legible maxima exceed 0.2 deg "
-        "('rarely goes above 0.2 deg'); the largest, 0.455 deg (S-120 stage 3 yaw), is the "
-        "footnoted low-thrust case. The stage-3 mean "
-        f"({np.nanmean(SCOUT_TABLE_C1[['stage3_pitch_deg', 'stage3_yaw_deg']]):.3f} deg) is "
-        "below the 0.10 deg peroxide sizing, consistent with 'never exhausted'.")
+        f"('rarely goes above 0.2 deg'); the largest, {stacked.max():.3f} deg ({flight} "
+        f"{where}), is the footnoted low-thrust "
+        f"case. The stage-3 mean ({stage3:.3f} deg) is "
+        + ("below the 0.10 deg peroxide sizing, consistent with 'never exhausted'."
+           if stage3 < 0.10 else "at or above the 0.10 deg peroxide sizing."))
 
 
 def _zero_spin(config: Config, result: StudyResult, n_fit: float) -> None:
@@ -749,7 +760,10 @@ def _capsule_budget(config: Config, result: StudyResult) -> None:
         "the tabulated spin-up times.")
     result.notes.append(
         f"The capsule package spins about its minor axis (lam = {body.lam:+.2f}): by section V "
-        "any internal dissipation makes the wobble grow during the measurement.")
+        "any internal dissipation makes the wobble grow during the measurement."
+        if body.lam < 0 else
+        f"The capsule package spins about its major axis (lam = {body.lam:+.2f}): by section V "
+        "internal dissipation damps the wobble during the measurement.")
 
 
 # ----------------------------------------------------------------------------------------
