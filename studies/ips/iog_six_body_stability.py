@@ -11,6 +11,7 @@ the line-of-sight error to see when any growth shows.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,7 +21,6 @@ from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import free_eigenvalue_count
 from arcsec.design.lti import flexible_eigenvalues
 from arcsec.plants.ips.loops import CREW_INPUTS, calibrated, crew_direction, gimbal_loop
-from arcsec.plants.ips.suspension import D_NOMINAL, K_NOMINAL
 from arcsec.plants.registry import build_plant, plant_params
 from arcsec.studies.framework.base import (
     DEVIATES,
@@ -46,10 +46,9 @@ class Config:
 def _case(look_angle_deg: float, bandwidth_hz: float, damping_factor: float, sa):
     from arcsec.design.loops import close_loop
 
-    d = D_NOMINAL * damping_factor
+    d = plant_params("iog")["suspension_34.D"] * damping_factor
     ov = {"pointing.look_angle": f"{look_angle_deg} deg",
-          "suspension_34.D": f"[{d}, {d}, {d}] N*s/m",
-          "suspension_34.K": f"[{K_NOMINAL}, {K_NOMINAL}, {K_NOMINAL}] N/m"}
+          "suspension_34.D": f"[{d[0]}, {d[1]}, {d[2]}] N*s/m"}
     p = plant_params("iog", overrides=ov)
     plant = build_plant("iog", overrides=ov).to_statespace()
     loop = gimbal_loop(p, bandwidth_hz, sa)
@@ -76,14 +75,16 @@ def run(config: Config) -> StudyResult:
             names = list(closed.output_labels)
             e = np.linalg.norm(r.y[:, [names.index("los_theta_x"),
                                        names.index("los_theta_y")]], axis=1) * ARCSEC_PER_RAD
-            window = [e[(r.t >= t0) & (r.t < t0 + 10)].max() for t0 in range(0, 60, 10)]
+            starts = range(0, math.ceil(config.t_end_s), 10)
+            window = [e[(r.t >= t0) & (r.t < t0 + 10)].max() for t0 in starts]
             result.add_table("history", "Peak line-of-sight error (arcsec) per 10 s window "
                              "after the crew disturbance, nominal damping",
-                             pd.DataFrame({"window_start_s": range(0, 60, 10),
-                                           "peak_arcsec": window}))
+                             pd.DataFrame({"window_start_s": starts, "peak_arcsec": window}))
     table = pd.DataFrame(rows)
     result.add_table("roots", "Least-stable closed-loop root at 90 deg (1/s, Hz) against "
                      "suspension damping factor", table)
+    if not (table.damping_factor == 1.0).any():
+        return result
     nominal = table[table.damping_factor == 1.0].iloc[0]
     result.comparisons.append(SeedComparison(
         "H8 six-body 90 deg, nominal suspension: unstable (1 = yes)", 1.0,

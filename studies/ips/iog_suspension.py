@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from arcsec.plants.ips.loops import calibrated, iog_peak_arcsec
-from arcsec.plants.ips.suspension import A_NOMINAL, suspension
+from arcsec.plants.ips.suspension import suspension
 from arcsec.studies.framework.base import SeedComparison, StudyResult, config_dict
 from arcsec.studies.framework.figures import sweep_figure
 from arcsec.studies.framework.progress import progress
@@ -61,7 +61,7 @@ def run(config: Config) -> StudyResult:
     coincident = {"geometry.r1": "[0, 0, 0] m", "geometry.RE40": "[0, 0, 0] m"}
     e0, e90 = (iog_peak_arcsec(la, f, sa, coincident) for la in (0.0, 90.0))
     n0, n90 = (iog_peak_arcsec(la, f, sa) for la in (0.0, 90.0))
-    stiff10 = iog_peak_arcsec(0.0, f, sa, suspension(10.0, A_NOMINAL / np.sqrt(10.0)))
+    stiff10 = iog_peak_arcsec(0.0, f, sa, suspension(10.0, np.sqrt(10.0)))
     result.add_table("h6", "Coincident hinge, centre of elasticity and pedestal CM; x10 "
                      "translational stiffness alone (peak error, arcsec)", pd.DataFrame([
                          {"case": "nominal geometry", "err_0deg": n0, "err_90deg": n90},

@@ -477,14 +477,20 @@ def _ranger_variable_mass(config: Config, result: StudyResult) -> None:
                      "against the constant-mass eq (67) (lam = -3/4) for the K readings "
                      f"(angles rad, N rad/s^2, eps = {TABLE1_EPS:g} rad, theta0 = "
                      f"{RANGER_THETA0:g} rad)", pd.DataFrame(cmp_rows))
+    ignition = float(abs(a0[-1]))
+    k10 = next(r["abs_alpha_tb_rad"] for r in cmp_rows if r["solution"] == "eq (67), K = -10000")
+    lam_explains = abs(final - ignition) < 0.5 * abs(final - k10)
     result.notes.append(
         "Appendix B says the exact Ranger solution is close to the K = -10,000 approximation "
         "but differs in shape (L1961-1985). With the assumed geometry N rises from "
-        f"{n0:.2f} to {rows[-1]['N_radps2']:.2f} rad/s^2, yet the exact final dispersion "
-        f"({final:.4f} rad) equals eq (67) at lam = -3/4 with N = {n_equiv:.2f} rad/s^2 and is "
-        f"close to eq (67) with the ignition lam and N ({float(abs(a0[-1])):.4f} rad): the "
-        "body's own lam (-0.69...-0.65, not -3/4) explains most of the gap to the K = -10,000 "
-        "curve. The comparison depends on the lost Fig. B-2 data.")
+        f"{n0:.2f} to {rows[-1]['N_radps2']:.2f} rad/s^2; the exact final dispersion "
+        f"({final:.4f} rad) equals eq (67) at lam = -3/4 with N = {n_equiv:.2f} rad/s^2, and "
+        f"eq (67) with the ignition lam and N gives {ignition:.4f} rad against "
+        f"{k10:.4f} rad for K = -10,000"
+        + (": the body's own lam (-0.69...-0.65, not -3/4) explains most of the gap to the "
+           "K = -10,000 curve." if lam_explains else
+           ": the body's own lam does not explain most of the gap to the K = -10,000 curve.")
+        + " The comparison depends on the lost Fig. B-2 data.")
 
 
 def _ranger_mass_budget(result: StudyResult) -> None:
