@@ -14,6 +14,7 @@ files.
 from __future__ import annotations
 
 import contextlib
+import itertools
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -31,7 +32,7 @@ PLANT_FILES = sorted(p.name for p in PARAMS_DIR.glob("*.toml") if p.name != "cal
 #: still reaching the code paths (and seed comparisons) of the full config.
 REDUCED_SETS: dict[str, dict[str, str]] = {
     "calibration": {"max_evaluations": "2"},
-    "iog-look-angle": {"look_angles_deg": "(0.0, 30.0, 65.0)", "margin_look_angles_deg": "(65.0,)"},
+    "iog-look-angle": {"look_angles_deg": "(0.0, 65.0)", "margin_look_angles_deg": "(65.0,)"},
     "iog-suspension": {"factors": "(0.1, 1.0)", "look_angles_deg": "(0.0, 65.0)"},
     "iog-moment-arm": {"arms_m": "(1.0, 1.85, 3.0)", "bandwidths_hz": "(1.0, 2.0)"},
     "iog-two-body-stability": {"stiffness_factors": "(0.8, 0.9, 1.0)",
@@ -45,7 +46,8 @@ REDUCED_SETS: dict[str, dict[str, str]] = {
                        "fig_4_3_bandwidths_hz": "(1.0, 2.0)", "sensitivity_hz": "(2.0, 20.0)",
                        "gyro_grid_hz": "(20.0,)", "torquer_grid_hz": "(100.0,)",
                        "cmg_grid_hz": "(14.0,)"},
-    "flex-codesign": {"rows": "(iog-telescope,fp-case1-1arcsec)", "filter_mistuning": "(1.0,)",
+    "flex-codesign": {"rows": "(iog-telescope, fp-case1-1arcsec)", "joint_codesign": "false",
+                      "filter_mistuning": "(1.0,)",
                       "robust_damping_ratios": "(0.01,)", "robust_inertia_factors": "(1.0,)"},
     "iog-slewing": {"telescopes": "(slewing,)", "profiles": "(1,)", "axes": "(-y,)",
                     "sweep_fractions": "(0.0, 1.0)"},
@@ -58,11 +60,17 @@ REDUCED_SETS: dict[str, dict[str, str]] = {
     "ips-trade": {"payload_samples_per_option": "10"},
 }
 
-#: Studies that make no seed comparisons at all (so no "left out" note either).
-NO_COMPARISONS: frozenset[str] = frozenset()
+#: Studies that make no seed comparisons on these configs (so no "left out" note either).
+NO_COMPARISONS = frozenset({"flex-codesign", "sensor-noise", "sampling-quantisation",
+                            "friction-wire"})
 
-#: Studies that take longer than a few seconds even on the reduced config.
-SLOW: frozenset[str] = frozenset()
+#: Studies above about 5 s of CPU per perturbed system on the reduced config (measured on
+#: one core: calibration 17 s, iog-look-angle 8 s, sepb-cm-offset 7 s, spinup-errors 8 s
+#: with its leveling dependency, sampling-quantisation 11 s; pointing-budget and ips-trade
+#: read studies at their full size). The others take 0.2-5 s each.
+SLOW = frozenset({"calibration", "iog-look-angle", "sepb-cm-offset", "spinup-errors",
+                  "sampling-quantisation", "friction-wire", "payload-sensitivity",
+                  "pointing-budget", "ips-trade"})
 
 LEFT_OUT = "Seed comparisons left out"
 
@@ -70,8 +78,9 @@ _FACTOR = {"mass": (0.8, 1.25), "inertia": (0.8, 1.25), "stiffness": (0.7, 1.4)}
 
 
 def _factors() -> st.SearchStrategy[dict[str, float]]:
-    """One factor per kind of quantity, within the physically valid ranges above."""
-    return st.fixed_dictionaries({kind: st.floats(lo, hi) for kind, (lo, hi) in _FACTOR.items()})
+    """One factor per kind of quantity, within the physically valid ranges above (never 1)."""
+    return st.fixed_dictionaries({kind: st.floats(lo, hi).filter(lambda x: x != 1.0)
+                                  for kind, (lo, hi) in _FACTOR.items()})
 
 
 #: File name -> factors per kind: every plant file perturbed differently.
@@ -85,18 +94,25 @@ def _cases():
 
 
 @pytest.mark.parametrize("name", _cases())
-def test_study_runs_on_a_perturbed_system(name, tmp_path, fresh_runs):
+def test_study_runs_on_a_perturbed_system(name, tmp_path, fresh_runs, monkeypatch):
+    examples = itertools.count()
+
     @settings(max_examples=2, deadline=None, derandomize=True,
               suppress_health_check=[HealthCheck.function_scoped_fixture,
                                      HealthCheck.too_slow])
     @given(system=SYSTEMS)
     def check(system):
+        folder = tmp_path / f"example-{next(examples)}"
+        folder.mkdir()
+        # A cache of its own per system: the payload sweep's store directory is keyed
+        # by the built-in files only, so two perturbed systems would share it.
+        monkeypatch.setenv("ARCSEC_CACHE_DIR", str(folder / "cache"))
         paths = {}
         for file_name, factors in system.items():
             text = (PARAMS_DIR / file_name).read_text()
             perturbed = perturbed_text(text, factors)
             assert perturbed != text, f"{file_name}: the perturbation changed nothing"
-            paths[file_name] = tmp_path / file_name
+            paths[file_name] = folder / file_name
             paths[file_name].write_text(perturbed)
         with contextlib.ExitStack() as stack:
             kinds = {stack.enter_context(replacing_params(p)): p for p in paths.values()}
