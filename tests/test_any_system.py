@@ -62,7 +62,7 @@ REDUCED_SETS: dict[str, dict[str, str]] = {
 
 #: Studies that make no seed comparisons on these configs (so no "left out" note either).
 NO_COMPARISONS = frozenset({"flex-codesign", "sensor-noise", "sampling-quantisation",
-                            "friction-wire"})
+                            "friction-wire", "pointing-budget"})
 
 #: Studies above about 5 s of CPU per perturbed system on the reduced config (measured on
 #: one core: calibration 17 s, iog-look-angle 8 s, sepb-cm-offset 7 s, spinup-errors 8 s

@@ -333,8 +333,8 @@ def _notes(cfg: Config, result: StudyResult, crew_peak: dict[str, float]) -> lis
         notes.append(f"{option.upper()} limit-cycle cause (describing function): cycles remain "
                      f"with {', '.join(kept) or 'no variant'}; they vanish with "
                      f"{', '.join(gone) or 'no variant'}."
-                     + (f" Stiffening the suspension ({stiff[0]}) removes them: the soft IOG "
-                        "suspension puts pedestal modes inside the loop bandwidth, so the "
+                     + (" The stiff suspension removing them points to the soft IOG "
+                        "suspension: it puts pedestal modes inside the loop bandwidth, so the "
                         "closed loop makes the bearing port active (Re G < 0 where G is real)."
                         if stiff and iog.get("nominal", 0) > 0 else ""))
     iog = summary["iog"]
