@@ -93,7 +93,7 @@ def _cases():
         yield pytest.param(name, marks=marks, id=name)
 
 
-@pytest.mark.parametrize("name", _cases())
+@pytest.mark.parametrize("name", list(_cases()))
 def test_study_runs_on_a_perturbed_system(name, tmp_path, fresh_runs, monkeypatch):
     examples = itertools.count()
 
