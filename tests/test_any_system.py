@@ -5,7 +5,8 @@ every built-in plant parameter file (masses and inertias x0.8-1.25, stiffnesses
 x0.7-1.4, each factor drawn per file and per kind of quantity; see
 :mod:`perturb`), writes them to ``tmp_path`` and runs the study with all of them
 in place of the built-in files, on a reduced config (``REDUCED_SETS``) so the
-file stays within about a minute and a half on one core. The study must finish
+studies not marked slow (``SLOW``) take about a minute of CPU together, two
+systems each. The study must finish
 without an error, carry no seed comparisons, say in one note that they were
 left out (when it makes any), and record the perturbed files as its parameter
 files.
