@@ -33,10 +33,10 @@ TITLES: dict[str, str] = {
     "flex-codesign": "Least interface stiffness: bisection, CasADi co-design and LMI "
                      "certificates; bending filters; robust requirement",
     "iog-slewing": "IOG slewing, nonlinear three-body model (Section 5, Table 5-2)",
-    "spinup-errors": "Spin-up wobble, thrust-misalignment velocity dispersion and the error "
-                     "plan (seed 002)",
     "leveling-mechanism": "Leveling mechanism: balloon-shroud-gondola-capsule pendulum, two "
                           "actuator options",
+    "spinup-errors": "Spin-up wobble, thrust-misalignment velocity dispersion and the error "
+                     "plan (seed 002)",
     "payload-sensitivity": "Payload sensitivity of the IOG, SEPB and Floated Pallet over "
                            "sampled telescopes",
     "sensor-noise": "Sensor and actuator noise: RPE, APE and allowable levels for +-1 arcsec "
@@ -47,14 +47,16 @@ TITLES: dict[str, str] = {
                      "(Section 7)",
     "pointing-budget": "Combined pointing budget: crew motion, noise, sampling, quantisation, "
                        "friction",
+    "calibration-validation": "Calibration validation: leave-one-out predictions, intervals "
+                              "and sensitivities",
+    "ocr-readings": "Alternative OCR readings: the affected results under each, and the one "
+                    "the seed favours",
     "ips-trade": "Summary trade: IOG, SEPB and Floated Pallet (Tables 6-1 to 6-5)",
 }
 
 
 def unknown_study_message(name: str) -> str:
     """``unknown study; did you mean 'y'?`` for a name not in :data:`TITLES`."""
-    import difflib
+    from arcsec.hints import did_you_mean
 
-    close = difflib.get_close_matches(name, list(TITLES), n=1)
-    hint = f"; did you mean '{close[0]}'?" if close else ""
-    return f"unknown study{hint}"
+    return f"unknown study{did_you_mean(name, TITLES)}"
