@@ -58,6 +58,8 @@ REDUCED_SETS: dict[str, dict[str, str]] = {
     "friction-wire": {"coulomb_levels_nm": "(0.5, 2.0)", "viscous_levels_nms": "(1.0, 100.0)",
                       "harness_levels_nm_per_rad": "(10.0, 1000.0)", "t_end_s": "15.0",
                       "cycle_t_end_s": "100.0", "bisection_rtol": "0.05"},
+    "calibration-validation": {"refit_targets": "(iog-telescope,)", "max_evaluations": "2"},
+    "ocr-readings": {"fp_bandwidth": "false"},
     "ips-trade": {"payload_samples_per_option": "10"},
 }
 
@@ -67,11 +69,12 @@ NO_COMPARISONS = frozenset({"flex-codesign", "sensor-noise", "sampling-quantisat
 
 #: Studies above about 5 s of CPU per perturbed system on the reduced config (measured on
 #: one core: calibration 17 s, iog-look-angle 8 s, sepb-cm-offset 7 s, spinup-errors 8 s
-#: with its leveling dependency, sampling-quantisation 11 s; pointing-budget and ips-trade
-#: read studies at their full size). The others take 0.2-5 s each.
+#: with its leveling dependency, sampling-quantisation 11 s, friction-wire 6 s,
+#: pointing-budget 24 s; payload-sensitivity starts a sweep; calibration-validation,
+#: ocr-readings and ips-trade read studies at their full size). The others take 0.2-5 s.
 SLOW = frozenset({"calibration", "iog-look-angle", "sepb-cm-offset", "spinup-errors",
                   "sampling-quantisation", "friction-wire", "payload-sensitivity",
-                  "pointing-budget", "ips-trade"})
+                  "pointing-budget", "calibration-validation", "ocr-readings", "ips-trade"})
 
 LEFT_OUT = "Seed comparisons left out"
 
