@@ -240,10 +240,14 @@ def _ranger_spinup(result: StudyResult) -> None:
     result.add_table("ranger_spinup", f"Ranger spin-up errors (rad) for gamma = {gamma:g} rad, "
                      f"omega0 = {w0:g} rad/s, t1 = {t1:g} s: closed forms, nonlinear rigid-body "
                      "run, and the seed's K's (seed_rad)", pd.DataFrame(rows))
+    instant = instantaneous_spinup_error(RANGER_LAM, RANGER_SPIN, gamma, w0)
+    tilt = abs(err.momentum_direction)
     result.notes.append(
-        "Eq (37)'s t1 -> 0 estimate is called 'usually the lowest value' (L741-747), but for "
-        f"Ranger it gives {instantaneous_spinup_error(RANGER_LAM, RANGER_SPIN, gamma, w0):.5f}"
-        f" rad, above the t1 = {t1:g} s momentum tilt {abs(err.momentum_direction):.5f} rad.")
+        "Eq (37)'s t1 -> 0 estimate is called 'usually the lowest value' (L741-747); for "
+        f"Ranger it gives {instant:.5f} rad, "
+        + ("above" if instant > tilt else "at or below")
+        + f" the t1 = {t1:g} s momentum tilt {tilt:.5f} rad"
+        + (", so it is not the lowest there." if instant > tilt else "."))
 
 
 def _spinup_cases(config: Config, result: StudyResult) -> None:
@@ -306,13 +310,15 @@ def _spinup_profiles(config: Config, result: StudyResult) -> None:
                      f"same spin in t1 = {t1:g} s (gamma = {gamma:g} rad, omega0 = {w0:g} rad/s); "
                      "angles rad, times s", frame)
     ranger = frame[frame["body"] == "Ranger"].iloc[[0, -1]]
+    verdict = {q: "conservative" if ranger[c].iloc[1] <= ranger[c].iloc[0] else "not conservative"
+               for q, c in (("tilt", "momentum_tilt_rad"), ("wobble", "wobble_rad"))}
     result.notes.append(
         "Section III-C calls the constant-torque closed forms conservative against an early-"
         "peaking (cold-gas) torque. For Ranger a blow-down time of t1/4 moves the momentum "
         f"tilt from {ranger['momentum_tilt_rad'].iloc[0]:.5f} to "
         f"{ranger['momentum_tilt_rad'].iloc[1]:.5f} rad and the wobble from "
         f"{ranger['wobble_rad'].iloc[0]:.5f} to {ranger['wobble_rad'].iloc[1]:.5f} rad: "
-        "conservative for the tilt, not for the wobble.")
+        f"{verdict['tilt']} for the tilt, {verdict['wobble']} for the wobble.")
 
 
 # ----------------------------------------------------------------------------------------
@@ -471,14 +477,20 @@ def _ranger_variable_mass(config: Config, result: StudyResult) -> None:
                      "against the constant-mass eq (67) (lam = -3/4) for the K readings "
                      f"(angles rad, N rad/s^2, eps = {TABLE1_EPS:g} rad, theta0 = "
                      f"{RANGER_THETA0:g} rad)", pd.DataFrame(cmp_rows))
+    ignition = float(abs(a0[-1]))
+    k10 = next(r["abs_alpha_tb_rad"] for r in cmp_rows if r["solution"] == "eq (67), K = -10000")
+    lam_explains = abs(final - ignition) < 0.5 * abs(final - k10)
     result.notes.append(
         "Appendix B says the exact Ranger solution is close to the K = -10,000 approximation "
         "but differs in shape (L1961-1985). With the assumed geometry N rises from "
-        f"{n0:.2f} to {rows[-1]['N_radps2']:.2f} rad/s^2, yet the exact final dispersion "
-        f"({final:.4f} rad) equals eq (67) at lam = -3/4 with N = {n_equiv:.2f} rad/s^2 and is "
-        f"close to eq (67) with the ignition lam and N ({float(abs(a0[-1])):.4f} rad): the "
-        "body's own lam (-0.69...-0.65, not -3/4) explains most of the gap to the K = -10,000 "
-        "curve. The comparison depends on the lost Fig. B-2 data.")
+        f"{n0:.2f} to {rows[-1]['N_radps2']:.2f} rad/s^2; the exact final dispersion "
+        f"({final:.4f} rad) equals eq (67) at lam = -3/4 with N = {n_equiv:.2f} rad/s^2, and "
+        f"eq (67) with the ignition lam and N gives {ignition:.4f} rad against "
+        f"{k10:.4f} rad for K = -10,000"
+        + (": the body's own lam (-0.69...-0.65, not -3/4) explains most of the gap to the "
+           "K = -10,000 curve." if lam_explains else
+           ": the body's own lam does not explain most of the gap to the K = -10,000 curve.")
+        + " The comparison depends on the lost Fig. B-2 data.")
 
 
 def _ranger_mass_budget(result: StudyResult) -> None:
@@ -532,12 +544,17 @@ def _scout(result: StudyResult) -> None:
         _last_digit_tolerance(0.23, 2, 0.5), "Appendix C, L2203-2207"))
     values = SCOUT_TABLE_C1.iloc[:, 1:].to_numpy().ravel()
     values = values[~np.isnan(values)]
+    stacked = SCOUT_TABLE_C1.set_index(SCOUT_TABLE_C1.columns[0]).stack()
+    flight, component = stacked.idxmax()
+    where = component.removesuffix("_deg").replace("_", " ").replace("stage", "stage ")
+    stage3 = float(np.nanmean(SCOUT_TABLE_C1[["stage3_pitch_deg", "stage3_yaw_deg"]]))
     result.notes.append(
         f"Table C-1: {int((values > 0.2).sum())} of {values.size} legible maxima exceed 0.2 deg "
-        "('rarely goes above 0.2 deg'); the largest, 0.455 deg (S-120 stage 3 yaw), is the "
-        "footnoted low-thrust case. The stage-3 mean "
-        f"({np.nanmean(SCOUT_TABLE_C1[['stage3_pitch_deg', 'stage3_yaw_deg']]):.3f} deg) is "
-        "below the 0.10 deg peroxide sizing, consistent with 'never exhausted'.")
+        f"('rarely goes above 0.2 deg'); the largest, {stacked.max():.3f} deg ({flight} "
+        f"{where}), is the footnoted low-thrust "
+        f"case. The stage-3 mean ({stage3:.3f} deg) is "
+        + ("below the 0.10 deg peroxide sizing, consistent with 'never exhausted'."
+           if stage3 < 0.10 else "at or above the 0.10 deg peroxide sizing."))
 
 
 def _zero_spin(config: Config, result: StudyResult, n_fit: float) -> None:
@@ -749,7 +766,10 @@ def _capsule_budget(config: Config, result: StudyResult) -> None:
         "the tabulated spin-up times.")
     result.notes.append(
         f"The capsule package spins about its minor axis (lam = {body.lam:+.2f}): by section V "
-        "any internal dissipation makes the wobble grow during the measurement.")
+        "any internal dissipation makes the wobble grow during the measurement."
+        if body.lam < 0 else
+        f"The capsule package spins about its major axis (lam = {body.lam:+.2f}): by section V "
+        "internal dissipation damps the wobble during the measurement.")
 
 
 # ----------------------------------------------------------------------------------------
