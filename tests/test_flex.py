@@ -46,7 +46,13 @@ from arcsec.plants.ips.two_inertia_loop import (
     pd_noncolocated_neutral_stiffness,
     routh_neutral_factor,
 )
-from arcsec.studies.framework.base import DEVIATES, FITTED, REPRODUCED
+from arcsec.studies.framework.base import (
+    CONSISTENCY,
+    DEVIATES,
+    FITTED,
+    NOT_REPRODUCIBLE,
+    REPRODUCED,
+)
 from arcsec.studies.ips import flex_codesign, flex_single_axis, flex_table_4_1, interface_rows
 
 SA_CONFIG = flex_single_axis.Config()
@@ -244,21 +250,21 @@ PINNED_TABLE_4_1 = {
     "sepb-gimbal interface stiffness": (1.126905e7, DEVIATES, 1e-4),
     "sepb-telescope interface frequency (eq 11/12)": (6.813652, FITTED, 1e-4),
     "sepb-telescope interface stiffness": (4.640699e6, FITTED, 1e-4),
-    "sepb-gimbal-1arcsec interface frequency (eq 11/12)": (0.7335751, DEVIATES, 2e-3),
-    "sepb-gimbal-1arcsec interface stiffness": (53791.37, DEVIATES, 2e-3),
+    "sepb-gimbal-1arcsec interface frequency (eq 11/12)": (0.7335751, NOT_REPRODUCIBLE, 2e-3),
+    "sepb-gimbal-1arcsec interface stiffness": (53791.37, NOT_REPRODUCIBLE, 2e-3),
     "fp-case2 interface frequency (eq 11/12)": (7.79728, FITTED, 1e-4),
     "fp-case2 interface stiffness": (1.114673e8, FITTED, 1e-4),
     "fp-case1-1arcsec interface frequency (eq 11/12)": (0.3192915, DEVIATES, 2e-3),
     "fp-case1-1arcsec interface stiffness": (186911.5, DEVIATES, 2e-3),
     "fp-case3-1arcsec interface frequency (eq 11/12)": (0.05, DEVIATES, 1e-4),
     "fp-case3-1arcsec interface stiffness": (4583.5, DEVIATES, 1e-4),
-    "IOG: telescope gyros need less stiffness than gimbal gyros (1 = yes)": (1.0, REPRODUCED,
+    "IOG: telescope gyros need less stiffness than gimbal gyros (1 = yes)": (1.0, FITTED,
                                                                             1e-9),
     "SEPB: gimbal gyros need less stiffness than telescope gyros (1 = yes)": (0.0, DEVIATES,
                                                                              1e-9),
-    "H14 FP 8 Hz rotational stiffness J3y (2 pi 8)^2": (1.173387e8, REPRODUCED, 1e-5),
-    "H14 FP 8 Hz translational stiffness (m3/4)(2 pi 8)^2": (2.313119e6, REPRODUCED, 1e-5),
-    "H12 IOG +-1 arcsec not applicable: least peak error above neutral": (0.99999, REPRODUCED,
+    "H14 FP 8 Hz rotational stiffness J3y (2 pi 8)^2": (1.173387e8, CONSISTENCY, 1e-5),
+    "H14 FP 8 Hz translational stiffness (m3/4)(2 pi 8)^2": (2.313119e6, CONSISTENCY, 1e-5),
+    "H12 IOG +-1 arcsec not applicable: least peak error above neutral": (0.99999, FITTED,
                                                                            1e-4),
     "IOG neutral stiffness, max/min over 1-2 and 2-3 interface frequencies": (1.00011,
                                                                                 REPRODUCED,
@@ -266,8 +272,8 @@ PINNED_TABLE_4_1 = {
 }
 
 PINNED_SINGLE_AXIS = {
-    "Loop-gain rise above the interface frequency, co-located": (52.30994, REPRODUCED),
-    "Second-order lag: natural frequency of eq 8 vs w_B": (227.2064, REPRODUCED),
+    "Loop-gain rise above the interface frequency, co-located": (52.30994, CONSISTENCY),
+    "Second-order lag: natural frequency of eq 8 vs w_B": (227.2064, CONSISTENCY),
     "placement preference flips: co-located needs less at the lowest J2/J1 and more at the "
     "highest (1 = yes)": (0.0, DEVIATES),
     "far-body requirement falls as J1/J2 decreases (1 = yes)": (1.0, REPRODUCED),

@@ -25,7 +25,7 @@ from arcsec.plants.leveling.pendulum import (
     static_response,
 )
 from arcsec.plants.params import ParamError
-from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.framework.base import CONSISTENCY, DERIVED, DEVIATES, REPRODUCED
 from arcsec.studies.leveling import leveling as study
 
 DEG = math.pi / 180
@@ -210,17 +210,17 @@ def test_sampled_simulation_converges_to_the_exact_linear_response(pend):
 
 # -------------------------------------------------------------------------- study
 EXPECTED = {  # item: (ours, status)
-    "H13 vertical buoyancy mode period": (250.0, REPRODUCED),
-    "H14 train pendulum mode period": (22.3044, REPRODUCED),
-    "H14 balloon rocking mode period": (7.60295, REPRODUCED),
-    "H14 capsule mode period": (2.59728, REPRODUCED),
-    "H14 gondola mode period": (1.19972, REPRODUCED),
-    "H14 capsule alone about a fixed joint": (0.25645, REPRODUCED),
-    "H13 balloon drag 1/2 rho C_d A": (13.4785, REPRODUCED),
-    "H13 buoyancy spring k_v at T = 200 s": (5.1618, REPRODUCED),
-    "H13 buoyancy spring k_v at T = 300 s": (2.2941, REPRODUCED),
-    "H16 option-2 static gain u / gondola tilt (pinned joint)": (-6.17512, REPRODUCED),
-    "H10 option-1 holding torque at the 1 deg design swing": (481.48, DEVIATES),
+    "H13 vertical buoyancy mode period": (250.0, CONSISTENCY),
+    "H14 train pendulum mode period": (22.3044, DERIVED),
+    "H14 balloon rocking mode period": (7.60295, DERIVED),
+    "H14 capsule mode period": (2.59728, DERIVED),
+    "H14 gondola mode period": (1.19972, DERIVED),
+    "H14 capsule alone about a fixed joint": (0.25645, DERIVED),
+    "H13 balloon drag 1/2 rho C_d A": (13.4785, DERIVED),
+    "H13 buoyancy spring k_v at T = 200 s": (5.1618, DERIVED),
+    "H13 buoyancy spring k_v at T = 300 s": (2.2941, DERIVED),
+    "H16 option-2 static gain u / gondola tilt (pinned joint)": (-6.17512, DERIVED),
+    "H10 option-1 holding torque at the 1 deg design swing": (481.48, REPRODUCED),
     "H9 option 1 holds 0.01 deg: largest train swing": (0.83077, DEVIATES),
     "H11 option 2 holds 0.01 deg: largest train swing": (0.11105, DEVIATES),
     "H12 option 2 holds the 0.1 deg requirement: largest train swing": (1.0568, REPRODUCED),

@@ -10,18 +10,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arcsec.studies.framework.base import FITTED, NOT_REPRODUCIBLE, REPRODUCED
+from arcsec.studies.framework.base import DEVIATES, FITTED, NOT_REPRODUCIBLE, REPRODUCED
 
 PINNED = {
     ("iog-look-angle", "H1 IOG 0 deg, 2 Hz peak error"): (1.0, FITTED),
     ("iog-look-angle", "H2 IOG 65 deg, 2 Hz peak error"): (14.9335, FITTED),
     ("iog-suspension", "H3 IOG 65 deg, 2 Hz, stiffness x1/20"): (0.85079, FITTED),
     ("iog-suspension", "H6 coincident geometry: error(0 deg)/error(90 deg)"): (0.85066,
-                                                                                REPRODUCED),
+                                                                                DEVIATES),
     ("iog-suspension", "H6 x10 translational stiffness: error(0 deg) / nominal"): (1.02974,
                                                                                     REPRODUCED),
     ("iog-six-body-90", "H8 six-body 90 deg, nominal suspension: unstable (1 = yes)"): (
-        1.0, REPRODUCED),
+        1.0, DEVIATES),
     ("sepb-cm-offset", "H9 CM offset for 1 arcsec at 1 Hz"): (1.29842, FITTED),
     ("sepb-cm-offset", "H9 CM offset for 1 arcsec at 2 Hz"): (2.50784, FITTED),
     ("fp-pointing", "H10 FP bandwidth for 1 arcsec"): (0.310924, FITTED),

@@ -212,14 +212,14 @@ PINNED = {
     "H15 slewing telescope: max isolator elongation": (0.017227, DEVIATES),
     "H15 slewing telescope: max hinge torque, profile 2": (1.2258, DEVIATES),
     "H15 slewing telescope: max tracking error, profile 2": (0.82127, DEVIATES),
-    "H16 baseline, profile 1, 45deg-per-axis: pedestal rotation about x": (0.18135, REPRODUCED),
+    "H16 baseline, profile 1, 45deg-per-axis: pedestal rotation about x": (0.18135, DEVIATES),
     "H16 baseline, profile 1, 45deg-per-axis: pedestal rotation about y": (0.17902, REPRODUCED),
-    "H16 baseline, profile 1, 45deg-per-axis: max isolator elongation": (0.090299, REPRODUCED),
+    "H16 baseline, profile 1, 45deg-per-axis: max isolator elongation": (0.090299, DEVIATES),
     "H16 baseline, profile 1, 45deg: pedestal rotation about x": (0.11702, DEVIATES),
     "H16 baseline, profile 1, 45deg: pedestal rotation about y": (0.11599, DEVIATES),
     "H16 baseline, profile 1, 45deg: max isolator elongation": (0.058523, DEVIATES),
     "H16 baseline, profile 2: small-angle pedestal broken (1 = yes)": (1.0, REPRODUCED),
-    "Payload limit, profile 1: largest J3y within the stated limits": (2250.2, DEVIATES),
+    "Payload limit, profile 1: largest J3y within the stated limits": (2250.2, REPRODUCED),
 }
 
 

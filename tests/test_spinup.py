@@ -46,7 +46,7 @@ from arcsec.plants.spinning.spinup import (
     wobble_energy_slope,
     zero_spin_burn,
 )
-from arcsec.studies.framework.base import DEVIATES, REPRODUCED
+from arcsec.studies.framework.base import CONSISTENCY, DERIVED, DEVIATES, FITTED, REPRODUCED
 from arcsec.studies.spinup import spinup_errors as study
 
 
@@ -441,7 +441,7 @@ EXPECTED = {
     "Ranger K3 Im (lam = -3/4, s0 = 30 rad/s, t1 = 1 s)": (REPRODUCED, 0.67070, 1e-4),
     "Ranger K4 Re (lam = -3/4, s0 = 30 rad/s, t1 = 1 s)": (REPRODUCED, 0.26261, 1e-4),
     "Ranger K4 Im (lam = -3/4, s0 = 30 rad/s, t1 = 1 s)": (REPRODUCED, 0.43746, 1e-4),
-    "Ranger |K1| from the printed parts": (REPRODUCED, 0.22835, 1e-4),
+    "Ranger |K1| from the printed parts": (DERIVED, 0.22835, 1e-4),
     "Ranger beta Re (gamma = 0.006 rad, omega0 = 0.005 rad/s)": (DEVIATES, -0.00064651, 1e-4),
     "Ranger beta Im (gamma = 0.006 rad, omega0 = 0.005 rad/s)": (DEVIATES, 0.0017471, 1e-4),
     "Ranger alpha_I Re (gamma = 0.006 rad, omega0 = 0.005 rad/s)": (REPRODUCED, -0.00011193,
@@ -449,24 +449,24 @@ EXPECTED = {
     "Ranger alpha_I Im (gamma = 0.006 rad, omega0 = 0.005 rad/s)": (REPRODUCED, 0.0062115, 1e-4),
     "Ranger E Re (gamma = 0.006 rad, omega0 = 0.005 rad/s)": (DEVIATES, 0.0055650, 1e-4),
     "Ranger E Im (gamma = 0.006 rad, omega0 = 0.005 rad/s)": (DEVIATES, 0.0018590, 1e-4),
-    "Ranger beta Re from the seed's K's": (REPRODUCED, -0.001078, 1e-9),
-    "Ranger beta Im from the seed's K's": (REPRODUCED, 0.001209, 1e-9),
-    "Ranger alpha_I Re from the seed's K's": (REPRODUCED, -0.000113, 1e-9),
-    "Ranger alpha_I Im from the seed's K's": (REPRODUCED, 0.006216, 1e-9),
-    "Ranger E Re from the seed's K's": (REPRODUCED, 0.005138, 1e-9),
-    "Ranger E Im from the seed's K's": (REPRODUCED, 0.001322, 1e-9),
+    "Ranger beta Re from the seed's K's": (CONSISTENCY, -0.001078, 1e-9),
+    "Ranger beta Im from the seed's K's": (CONSISTENCY, 0.001209, 1e-9),
+    "Ranger alpha_I Re from the seed's K's": (CONSISTENCY, -0.000113, 1e-9),
+    "Ranger alpha_I Im from the seed's K's": (CONSISTENCY, 0.006216, 1e-9),
+    "Ranger E Re from the seed's K's": (CONSISTENCY, 0.005138, 1e-9),
+    "Ranger E Im from the seed's K's": (CONSISTENCY, 0.001322, 1e-9),
     "Ranger |E|": (DEVIATES, 0.0058673, 1e-4),
-    "Ranger |E| from the seed's K's": (REPRODUCED, 0.0053054, 1e-4),
-    "Fresnel bound constant max|C + iS|": (REPRODUCED, 0.94906, 1e-4),
+    "Ranger |E| from the seed's K's": (CONSISTENCY, 0.0053054, 1e-4),
+    "Fresnel bound constant max|C + iS|": (CONSISTENCY, 0.94906, 1e-4),
     "Table 1 Ranger theta0 'based on output of Section III'": (DEVIATES, 0.0018629, 1e-4),
-    "Fig. B-12 lowest axis tick of alpha_I (s0 = 1 rad/s, fitted)": (REPRODUCED, -0.22150, 1e-3),
+    "Fig. B-12 lowest axis tick of alpha_I (s0 = 1 rad/s, fitted)": (FITTED, -0.22150, 1e-3),
     "Fig. B-12 highest axis tick of alpha_I (s0 = 1 rad/s, predicted)": (REPRODUCED, 0.12547,
                                                                          1e-3),
-    "Fig. B-13 lowest axis tick of alpha_I (s0 = 2 rad/s, fitted)": (REPRODUCED, -0.074829,
+    "Fig. B-13 lowest axis tick of alpha_I (s0 = 2 rad/s, fitted)": (FITTED, -0.074829,
                                                                      1e-3),
     "Fig. B-13 highest axis tick of alpha_I (s0 = 2 rad/s, predicted)": (REPRODUCED, 0.062346,
                                                                          1e-3),
-    "Fig. B-14 lowest axis tick of alpha_I (s0 = 5 rad/s, fitted)": (REPRODUCED, -0.0090526,
+    "Fig. B-14 lowest axis tick of alpha_I (s0 = 5 rad/s, fitted)": (FITTED, -0.0090526,
                                                                      1e-3),
     "Fig. B-14 highest axis tick of alpha_I (s0 = 5 rad/s, predicted)": (REPRODUCED, 0.0072621,
                                                                          1e-3),
@@ -476,9 +476,9 @@ EXPECTED = {
                                                                           1e-3),
     "Table 1 Apollo K read as l F/Ix = N/eps": (DEVIATES, 14.638, 1e-3),
     "Fig. 19 Apollo K = I_T l eps/Iz": (DEVIATES, 0.21957, 1e-3),
-    "Ranger fraction of mass expended": (REPRODUCED, 2 / 3, 1e-12),
+    "Ranger fraction of mass expended": (CONSISTENCY, 2 / 3, 1e-12),
     "Ranger velocity removed by the retro motor": (DEVIATES, 9720.4, 1e-4),
-    "design thrust misalignment 0.004 rad in deg": (REPRODUCED, 0.229183, 1e-5),
+    "design thrust misalignment 0.004 rad in deg": (CONSISTENCY, 0.229183, 1e-5),
 }
 
 
@@ -488,9 +488,11 @@ def test_every_seed_comparison_has_its_status_and_value(result):
         status, ours, rel = EXPECTED[c.item]
         assert c.status == status, c.item
         assert c.ours == pytest.approx(ours, rel=rel), c.item
-        assert (c.status == REPRODUCED) == c.within_tolerance, c.item
-        if c.status != REPRODUCED:
-            assert c.note, c.item
+        # agreement within tolerance is a reproduction only for an independent prediction
+        if c.status in (REPRODUCED, CONSISTENCY, DERIVED):
+            assert c.within_tolerance, c.item
+        elif c.status == DEVIATES:
+            assert not c.within_tolerance and c.note, c.item
 
 
 def test_study_shape(result):

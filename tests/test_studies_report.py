@@ -15,6 +15,7 @@ import pytest
 from arcsec.reports.render import render_html
 from arcsec.studies.framework.base import (
     DEVIATES,
+    FITTED,
     REPRODUCED,
     UNEXPLAINED,
     SeedComparison,
@@ -41,9 +42,6 @@ def test_every_study_runs_and_reports_seed_comparisons(outcomes):
 
 
 @pytest.mark.parametrize("study, item", [
-    ("plant-checks", "H4 upper bracket (1/2pi) sqrt(4K34/m4)"),
-    ("plant-checks", "Table 6-1 weight, fp"),
-    ("gain-functions", "H11: -3 dB point of T_C/T_D / f"),
     ("iog-two-body-stability", "H7 unstable pair Re"),
     ("iog-two-body-stability", "H7 unstable pair Im"),
     ("iog-two-body-stability", "eq (44) bracket 2, s^0 coefficient"),
@@ -119,9 +117,9 @@ def test_studies_read_the_calibrated_file(tmp_path):
     with replacing_params(doubled_file):
         doubled = run_named("iog-look-angle", one_angle).result
     h1 = {c.item: c for c in doubled.comparisons}["H1 IOG 0 deg, 2 Hz peak error"]
-    assert h1.status == DEVIATES and h1.ours == pytest.approx(2.0, rel=1e-6)
-    assert {c.item: c for c in base.comparisons}["H1 IOG 0 deg, 2 Hz peak error"].status == (
-        REPRODUCED)
+    assert h1.status == FITTED and h1.ours == pytest.approx(2.0, rel=1e-6)
+    h1_base = {c.item: c for c in base.comparisons}["H1 IOG 0 deg, 2 Hz peak error"]
+    assert h1_base.status == FITTED and h1_base.ours == pytest.approx(1.0, rel=1e-6)
 
 
 def test_iog_look_angle_findings(outcomes):
@@ -130,7 +128,7 @@ def test_iog_look_angle_findings(outcomes):
     upto65 = table[table.look_angle_deg <= 65].sort_values("look_angle_deg")
     assert (upto65.peak_arcsec.diff().dropna() > 0).all()        # grows with look angle
     h2 = {c.item: c for c in r.comparisons}["H2 IOG 65 deg, 2 Hz peak error"]
-    assert h2.status == DEVIATES and h2.ours == pytest.approx(14.93, rel=0.01)
+    assert h2.status == FITTED and h2.ours == pytest.approx(14.93, rel=0.01)
     assert table.bandwidth_for_1arcsec_hz.iloc[0] == pytest.approx(2.0, rel=1e-3)
     for key in ("margins_0deg", "margins_65deg"):
         m = r.tables[key][1]
@@ -144,7 +142,7 @@ def test_cache_hits_skip_the_study_and_misses_on_change(tmp_path, monkeypatch, f
 
     monkeypatch.setenv("ARCSEC_CACHE_DIR", str(tmp_path))
     first = run_named("crew-spectrum", use_cache=True)
-    assert list(tmp_path.glob("*.pkl"))
+    assert any(tmp_path.rglob("entry.json")) and not any(tmp_path.rglob("*.pkl"))
 
     def fail(config):
         raise AssertionError("the cache should have answered")
