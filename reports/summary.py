@@ -34,8 +34,8 @@ REQUIREMENT = ("±1 arcsec pointing stability of the telescope line of sight und
                "Pallet (FP).")
 #: Cell texts that are verdicts.
 PASS, FAIL = "pass", "fail"
-RULE = ("Recommendation rule: of the options whose every verdict (the trade table's "
-        "pass/fail cells and the combined budget) is a pass, the one with the largest "
+RULE = ("Recommendation rule: of the pointing options whose every verdict (the trade "
+        "table's pass/fail cells and the combined budget) is a pass, the one with the largest "
         "budget margin.")
 
 
@@ -82,8 +82,12 @@ def options_as_rows(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def _family(option: str) -> str:
-    """The option's family, its first word upper-cased (``IOG (1/20 suspension)`` -> IOG)."""
-    return str(option).split()[0].upper() if str(option).split() else ""
+    """The option's family: ``FP`` for the Floated Pallet, else its first word upper-cased
+    without punctuation (``IOG, 65 deg look angle`` -> IOG)."""
+    text = str(option).strip()
+    if text.lower().startswith("floated pallet"):
+        return "FP"
+    return text.split()[0].strip(",;:").upper() if text else ""
 
 
 def _verdicts(row: pd.Series) -> list[bool]:
@@ -119,8 +123,8 @@ def recommend(options: pd.DataFrame, budget: pd.DataFrame | None) -> tuple[str |
         fam = _family(name)
         if fam in budget_ok:
             verdicts.append(budget_ok[fam])
-        if verdicts and all(verdicts):
-            candidates.append((margins.get(fam, -math.inf), name))
+        if verdicts and all(verdicts) and fam in margins:
+            candidates.append((margins[fam], name))
     if not candidates:
         return None, "No option passes every verdict, so none is recommended."
     margin, best = max(candidates, key=lambda c: c[0])

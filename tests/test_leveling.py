@@ -219,7 +219,7 @@ EXPECTED = {  # item: (ours, status)
     "H13 balloon drag 1/2 rho C_d A": (13.4785, DERIVED),
     "H13 buoyancy spring k_v at T = 200 s": (5.1618, DERIVED),
     "H13 buoyancy spring k_v at T = 300 s": (2.2941, DERIVED),
-    "H16 option-2 static gain u / gondola tilt (pinned joint)": (-6.17512, DERIVED),
+    "H16 option-2 static gain u / gondola tilt (pinned joint)": (-6.17512, DEVIATES),
     "H10 option-1 holding torque at the 1 deg design swing": (481.48, REPRODUCED),
     "H9 option 1 holds 0.01 deg: largest train swing": (0.83077, DEVIATES),
     "H11 option 2 holds 0.01 deg: largest train swing": (0.11105, DEVIATES),

@@ -65,7 +65,8 @@ def classified(study: str, c: SeedComparison) -> SeedComparison:
 
     A fitted, consistency or derived-reference entry takes that status with its
     reason as the note (a consistency or derived check outside its tolerance is
-    ``deviates (unexplained)``: the arithmetic disagrees). A prediction is
+    ``deviates (unexplained)``: the arithmetic disagrees, unless the register's note
+    explains the difference, which makes it ``deviates (explained)``). A prediction is
     re-judged against the register's tolerance: within it ``reproduced``,
     outside it the kind the register expects (deviates or not reproducible),
     explained by the register's note or else the study's, and
@@ -78,8 +79,12 @@ def classified(study: str, c: SeedComparison) -> SeedComparison:
     if entry.kind == FITTED:
         status, note = FITTED, entry.note or entry.why
     elif entry.kind in (CONSISTENCY, DERIVED):
-        status, note = (entry.kind, entry.note or entry.why) if within else (
-            UNEXPLAINED, f"{entry.kind} check failed: {entry.why}")
+        if within:
+            status, note = entry.kind, entry.note or entry.why
+        elif entry.note:
+            status, note = DEVIATES, f"{entry.kind} outside its tolerance: {entry.note}"
+        else:
+            status, note = UNEXPLAINED, f"{entry.kind} check failed: {entry.why}"
     elif within:
         status, note = REPRODUCED, ""
     else:

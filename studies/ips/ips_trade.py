@@ -74,6 +74,12 @@ def _budget_text(option: str, budget: pd.DataFrame) -> str:
             f"{row.rpe_total_arcsec:.3g} arcsec ({row.meets_requirement})")
 
 
+def _budget_verdict(option: str, budget: pd.DataFrame) -> str:
+    """``pass`` or ``fail`` of the combined budget at the option's nominal design."""
+    row = budget[budget.option == option.split("-")[0].upper()]
+    return str(row.iloc[0].meets_requirement) if not row.empty else "n/a: no budget row"
+
+
 def _pointing_rows(sizing: pd.DataFrame, budget: pd.DataFrame) -> list[dict]:
     rows = []
     for rec in sizing.to_dict("records"):
@@ -97,6 +103,8 @@ def _pointing_rows(sizing: pd.DataFrame, budget: pd.DataFrame) -> list[dict]:
                                               f"{rec['stiffness binding']}",
             "error at the design (arcsec)": rec["error_arcsec"],
             "pointing budget": _budget_text(rec["option"], budget),
+            "meets the requirement": "pass" if feasible else "fail",
+            "budget at the nominal design": _budget_verdict(rec["option"], budget),
             "verdict": ("meets +-1 arcsec at the sized design (re-checked)" if feasible
                         else "cannot meet +-1 arcsec in the searched ranges")})
     return rows
@@ -127,6 +135,8 @@ def _leveling_rows(leveling) -> list[dict]:
                                               "within 0.1 deg)",
             "error at the design (arcsec)": "n/a: judged in deg of capsule tilt",
             "pointing budget": "n/a: the budget covers the IPS options",
+            "meets the requirement": "pass" if ok else "fail",
+            "budget at the nominal design": "n/a: the budget covers the IPS options",
             "verdict": f"holds 0.1 deg for train swings up to {swing:.3g} deg; design swing "
                        f"{LEVELING_DESIGN_SWING_DEG:g} deg: {'pass' if ok else 'fail'}"})
     return rows
