@@ -61,20 +61,23 @@ REDUCED_SETS: dict[str, dict[str, str]] = {
     "calibration-validation": {"refit_targets": "(iog-telescope,)", "max_evaluations": "2"},
     "ocr-readings": {"fp_bandwidth": "false"},
     "ips-trade": {"payload_samples_per_option": "10"},
+    "sizing": {"sensitivities": "false", "trade_factors": "(1.5,)"},
 }
 
 #: Studies that make no seed comparisons on these configs (so no "left out" note either).
 NO_COMPARISONS = frozenset({"flex-codesign", "sensor-noise", "sampling-quantisation",
-                            "friction-wire", "pointing-budget"})
+                            "friction-wire", "pointing-budget", "sizing"})
 
 #: Studies above about 5 s of CPU per perturbed system on the reduced config (measured on
 #: one core: calibration 17 s, iog-look-angle 8 s, sepb-cm-offset 7 s, spinup-errors 8 s
 #: with its leveling dependency, sampling-quantisation 11 s, friction-wire 6 s,
 #: pointing-budget 24 s; payload-sensitivity starts a sweep; calibration-validation,
-#: ocr-readings and ips-trade read studies at their full size). The others take 0.2-5 s.
+#: ocr-readings and ips-trade read studies at their full size; sizing searches five
+#: options). The others take 0.2-5 s.
 SLOW = frozenset({"calibration", "iog-look-angle", "sepb-cm-offset", "spinup-errors",
                   "sampling-quantisation", "friction-wire", "payload-sensitivity",
-                  "pointing-budget", "calibration-validation", "ocr-readings", "ips-trade"})
+                  "pointing-budget", "calibration-validation", "ocr-readings", "ips-trade",
+                  "sizing"})
 
 LEFT_OUT = "Seed comparisons left out"
 
