@@ -48,12 +48,13 @@ from pathlib import Path
 
 from arcsec.plants.params import ParamError
 from arcsec.studies.framework.base import SeedComparison, StudyResult
+from arcsec.studies.framework.figures import StoredFigure
 from arcsec.studies.framework.io import remove_dead_temporaries, temp_prefix
 from arcsec.studies.framework.notices import warn
 
 _ROOT = Path(__file__).resolve().parents[2]
 #: Version of the entry layout; an entry of another version is discarded.
-SCHEMA = 1
+SCHEMA = 2
 #: Libraries whose version enters every key: an upgrade can change the numbers.
 LIBRARIES = ("numpy", "scipy", "control", "casadi", "cvxpy")
 ENV = "ARCSEC_CACHE_DIR"
@@ -165,7 +166,7 @@ _STRUCTURED = ("tables", "figures", "comparisons")
 
 def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
     """The files of the cache entry of ``result`` (file name -> bytes)."""
-    from arcsec.studies.framework.figures import figure_svg
+    from arcsec.studies.framework.figures import caption_parts, figure_svg
     from arcsec.studies.framework.table_codec import encode_table
 
     files = {}
@@ -183,7 +184,8 @@ def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
         "comparisons": [dataclasses.asdict(c) for c in result.comparisons],
         "tables": [[name, caption, tables[name]]
                    for name, (caption, _) in result.tables.items()],
-        "figures": [[name, file] for name, file in figures.items()],
+        "figures": [[name, file, list(caption_parts(result.figures[name]))]
+                    for name, file in figures.items()],
         "files": {name: _sha(data) for name, data in files.items()},
     })
     files["entry.json"] = json.dumps({"sha256": _sha(_canonical(body)), "body": body},
@@ -216,8 +218,8 @@ def decode_entry(key: str, folder: Path) -> StudyResult:
     result.comparisons = [SeedComparison(**c) for c in body["comparisons"]]
     for name, caption, file in body["tables"]:
         result.add_table(name, caption, decode_table(data[file]))
-    for name, file in body["figures"]:
-        result.figures[name] = data[file].decode()
+    for name, file, parts in body["figures"]:
+        result.figures[name] = StoredFigure(data[file].decode(), tuple(parts))
     return result
 
 

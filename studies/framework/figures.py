@@ -61,3 +61,48 @@ def sweep_figure(x, curves: dict[str, list[float]], xlabel: str, ylabel: str, ti
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+class StoredFigure(str):
+    """A figure rebuilt from the cache: its SVG text, with the caption parts read from the
+    live figure when it was stored (:func:`caption_parts`), since SVG text has no axes."""
+
+    parts: tuple[str, str]
+
+    def __new__(cls, svg: str, parts: tuple[str, str]):
+        obj = super().__new__(cls, svg)
+        obj.parts = (str(parts[0]), str(parts[1]))
+        return obj
+
+
+def _distinct(texts) -> list[str]:
+    return list(dict.fromkeys(t.strip() for t in texts if t and t.strip()))
+
+
+def _plotted(axes) -> str:
+    """``y1; y2 against x`` when the axes share one x label, else ``y against x`` per axes."""
+    ys = _distinct(ax.get_ylabel() for ax in axes)
+    xs = _distinct(ax.get_xlabel() for ax in axes)
+    if len(xs) <= 1:
+        y = "; ".join(ys[:4]) + (" …" if len(ys) > 4 else "")
+        return f"{y} against {xs[0]}" if y and xs else y or (xs[0] if xs else "")
+    pairs = _distinct(f"{ax.get_ylabel().strip()} against {ax.get_xlabel().strip()}"
+                      for ax in axes if ax.get_ylabel().strip() and ax.get_xlabel().strip())
+    return "; ".join(pairs[:4]) + (" …" if len(pairs) > 4 else "")
+
+
+def caption_parts(fig) -> tuple[str, str]:
+    """``(title, rest)`` of a figure's caption: its title ('' when untitled), then the
+    panel titles and ``y against x`` from the axis labels, as sentences."""
+    if isinstance(fig, StoredFigure):
+        return fig.parts
+    axes = [ax for ax in getattr(fig, "axes", []) if ax.get_visible() and ax.axison]
+    suptitle = fig.get_suptitle().strip() if hasattr(fig, "get_suptitle") else ""
+    titles = _distinct(ax.get_title() for ax in axes)
+    head = suptitle or (titles[0] if len(titles) == 1 else "")
+    sentences = []
+    if len(titles) > 1 or (suptitle and titles):
+        sentences.append("Panels: " + "; ".join(titles))
+    if plotted := _plotted(axes):
+        sentences.append(plotted[0].upper() + plotted[1:])
+    return head, ". ".join(s.rstrip(".") for s in sentences)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import tomllib
 from pathlib import Path
 
@@ -44,6 +45,21 @@ class Entry:
     tolerance_basis: str
     why: str
     note: str = ""
+    #: How ``tolerance`` is read: ``relative`` |ours - seed| <= tol |seed|; ``log10``
+    #: |log10(ours / seed)| <= tol (order of magnitude); ``at least`` ours >= seed (1 - tol)
+    #: (a one-sided claim).
+    rule: str = "relative"
+
+    def within(self, seed: float, ours: float) -> bool:
+        """Whether ``ours`` agrees with ``seed`` under this entry's rule and tolerance."""
+        if self.rule == "log10":
+            return seed > 0 and ours > 0 and abs(math.log10(ours / seed)) <= self.tolerance
+        if self.rule == "at least":
+            return ours >= seed * (1 - self.tolerance)
+        if self.rule != "relative":
+            raise ValueError(f"{REGISTER_FILE}: {self.study} / {self.item}: unknown rule "
+                             f"'{self.rule}' (have: relative, log10, at least)")
+        return seed != 0 and abs(ours - seed) <= self.tolerance * abs(seed)
 
 
 @functools.lru_cache(maxsize=1)
@@ -70,12 +86,15 @@ def classified(study: str, c: SeedComparison) -> SeedComparison:
     re-judged against the register's tolerance: within it ``reproduced``,
     outside it the kind the register expects (deviates or not reproducible),
     explained by the register's note or else the study's, and
-    ``deviates (unexplained)`` when neither explains it.
+    ``deviates (unexplained)`` when neither explains it. A deviation the register
+    explains itself (a ``note`` on a deviates or not-reproducible entry) stands even when
+    the number agrees: the reviewer found more than the number off (H8: the sign agrees,
+    the time scale does not).
     """
     entry = entries().get((study, c.item))
     if entry is None:
         return c
-    within = c.seed != 0 and abs(c.ours - c.seed) <= entry.tolerance * abs(c.seed)
+    within = entry.within(c.seed, c.ours)
     if entry.kind == FITTED:
         status, note = FITTED, entry.note or entry.why
     elif entry.kind in (CONSISTENCY, DERIVED):
@@ -85,6 +104,8 @@ def classified(study: str, c: SeedComparison) -> SeedComparison:
             status, note = DEVIATES, f"{entry.kind} outside its tolerance: {entry.note}"
         else:
             status, note = UNEXPLAINED, f"{entry.kind} check failed: {entry.why}"
+    elif entry.kind in (DEVIATES, NOT_REPRODUCIBLE) and entry.note:
+        status, note = entry.kind, entry.note  # reviewed: more than the number is off
     elif within:
         status, note = REPRODUCED, ""
     else:
