@@ -25,6 +25,7 @@ from arcsec.plants.leveling.pendulum import (
     static_response,
 )
 from arcsec.plants.params import ParamError
+from arcsec.studies.framework import register
 from arcsec.studies.framework.base import CONSISTENCY, DERIVED, DEVIATES, REPRODUCED
 from arcsec.studies.leveling import leveling as study
 
@@ -236,7 +237,7 @@ def test_every_seed_comparison(result):
         assert c.ours == pytest.approx(ours, rel=1e-3), item
         assert c.status == status, item
         if status == REPRODUCED:
-            assert abs(c.rel_dev) <= c.tolerance, item
+            assert register.agrees(study.NAME, c), item
         else:
             assert c.note, item
 

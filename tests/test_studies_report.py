@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from arcsec.reports.render import render_html
+from arcsec.studies.framework import register
 from arcsec.studies.framework.base import (
     DEVIATES,
     FITTED,
@@ -38,7 +39,7 @@ def test_every_study_runs_and_reports_seed_comparisons(outcomes):
         for c in outcome.result.comparisons:
             assert c.status != UNEXPLAINED, f"{name}: {c.item} is off and nobody says why"
             if c.status == REPRODUCED:
-                assert abs(c.rel_dev) <= c.tolerance, c
+                assert register.agrees(name, c), c
 
 
 @pytest.mark.parametrize("study, item", [

@@ -114,3 +114,10 @@ def classified(study: str, c: SeedComparison) -> SeedComparison:
         status = expected if note else UNEXPLAINED
     return dataclasses.replace(c, tolerance=entry.tolerance, tolerance_basis=entry.tolerance_basis,
                                status=status, note=note)
+
+
+def agrees(study: str, c: SeedComparison) -> bool:
+    """Whether ``c`` agrees with the seed under its register entry's rule (relative if
+    unlisted): what a ``reproduced`` status promises."""
+    entry = entries().get((study, c.item))
+    return entry.within(c.seed, c.ours) if entry else c.within_tolerance
