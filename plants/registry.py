@@ -303,3 +303,14 @@ def param_files_in_use() -> dict[str, Path]:
         kind = load_params(path, SCHEMAS).kind
         files[kind] = _REPLACEMENTS.get(kind, path)
     return files
+
+
+def replacement_key() -> tuple[tuple[str, str], ...]:
+    """The ``--params`` replacement files in use as a hashable cache key.
+
+    Returns
+    -------
+    tuple of (str, str)
+        ``(kind, path)`` pairs, sorted by kind; empty when every built-in file is in use.
+    """
+    return tuple(sorted((k, str(v)) for k, v in _REPLACEMENTS.items()))

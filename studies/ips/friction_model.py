@@ -40,7 +40,7 @@ from arcsec.plants.ips.loops import (
     gimbal_loop,
     pallet_loop,
 )
-from arcsec.plants.registry import build_plant, plant_params, replacement_files
+from arcsec.plants.registry import build_plant, plant_params, replacement_key
 from arcsec.plants.second_order import SecondOrderModel
 
 OPTIONS = ("iog", "sepb", "fp")
@@ -465,7 +465,7 @@ def _bench_for(cfg: Config, params: tuple) -> FrictionBench:
 
 def shared_bench(cfg: Config) -> FrictionBench:
     """The shared workbench of ``cfg`` under the current parameter files."""
-    return _bench_for(cfg, tuple(sorted((k, str(v)) for k, v in replacement_files().items())))
+    return _bench_for(cfg, replacement_key())
 
 
 # ---------------------------------------------------------------------- budget contribution

@@ -22,7 +22,7 @@ from arcsec.design.constants import ARCSEC_PER_RAD
 from arcsec.design.loops import close_loop, closed_loop_matrices, free_eigenvalue_count
 from arcsec.design.stiffness import family_from_model, neutral_stiffness, sweep_and_bisect
 from arcsec.plants.ips.loops import CREW_INPUTS, SensorActuator, gimbal_loop, pallet_loop
-from arcsec.plants.registry import build_plant, plant_params, replacement_files
+from arcsec.plants.registry import build_plant, plant_params, replacement_key
 
 #: Upper end (Hz) of the +-1 arcsec interface-frequency search.
 POINTING_HI_HZ = 10.0
@@ -169,17 +169,12 @@ def setup(row: Row, sa: SensorActuator, bandwidth_hz: float | None = None,
                  params[f"{row.term}.f_rotational"])
 
 
-def _files() -> tuple[tuple[str, str], ...]:
-    """The ``--params`` replacement files in use, as part of a cache key."""
-    return tuple(sorted((k, str(v)) for k, v in replacement_files().items()))
-
-
 def _params(plant: str, overrides: tuple[tuple[str, str], ...]):
-    return _params_for(plant, overrides, _files())
+    return _params_for(plant, overrides, replacement_key())
 
 
 def _model(plant: str, overrides: tuple[tuple[str, str], ...]):
-    return _model_for(plant, overrides, _files())
+    return _model_for(plant, overrides, replacement_key())
 
 
 @functools.lru_cache(maxsize=64)
@@ -194,7 +189,7 @@ def _model_for(plant: str, overrides: tuple[tuple[str, str], ...], files: tuple)
 
 def axis_terms(s: Setup) -> tuple[np.ndarray, ...]:
     """Stiffness matrix of each rotational axis of the interface at the reference (p = 1)."""
-    return _axis_terms(s.row.plant, s.row.term, tuple(sorted(s.row.overrides)), _files())
+    return _axis_terms(s.row.plant, s.row.term, tuple(sorted(s.row.overrides)), replacement_key())
 
 
 @functools.lru_cache(maxsize=16)
