@@ -191,7 +191,8 @@ def _section(o: StudyOutcome, count: _Numbering) -> Section:
 def _summary_view(outcomes: list[StudyOutcome], count: _Numbering) -> dict:
     s = summary.build(outcomes)
     view = {"s": s, "requirement": summary.REQUIREMENT, "rule": summary.RULE,
-            "options": layout(s.options) if s.options is not None else None,
+            "trade": summary.TRADE_STUDY,
+            "options": layout(s.answer) if s.answer is not None else None,
             "figure": None, "budget": None}
     if s.budget_figure is not None:
         view["figure"] = _figure(summary.BUDGET_STUDY, summary.BUDGET_FIGURE + "-summary",

@@ -2,7 +2,10 @@
 
 The answer per option comes from the ``ips-trade`` study's table
 :data:`SUMMARY_TABLE` (one row per option; whatever columns it has, labelled
-through :mod:`reports.labels`) and its first note is the conclusion. The
+through :mod:`reports.labels`) and its first note is the conclusion. Page 1
+prints the few columns of :data:`ANSWER_COLUMNS` that answer the sizing
+question (:func:`answer_table`); the full table, with the seed's values, is in
+the trade study's section. The
 combined budget comes from the ``pointing-budget`` study: its figure
 :data:`BUDGET_FIGURE` and its totals table :data:`BUDGET_TABLE`. When a piece
 is missing or its study failed, the summary says so in words.
@@ -34,6 +37,20 @@ REQUIREMENT = ("±1 arcsec pointing stability of the telescope line of sight und
                "Pallet (FP).")
 #: Cell texts that are verdicts.
 PASS, FAIL = "pass", "fail"
+#: The trade-table columns page 1 prints, and their headings there. When fewer than
+#: :data:`ANSWER_MIN` of them are present, page 1 prints the whole table instead.
+ANSWER_COLUMNS = {
+    "option": "Option",
+    "meets the requirement": "Meets its requirement at the sized design",
+    "sized bandwidth (Hz)": "Sized loop bandwidth (Hz)",
+    "sized interface frequency (Hz)": "Sized interface frequency (Hz)",
+    "gain margin (dB)": "Gain margin (dB)",
+    "phase margin (deg)": "Phase margin (deg)",
+    "disk margin": "Disk margin α (-)",
+    "error at the design (arcsec)": "Error at the sized design (arcsec)",
+    "budget at the nominal design": "Combined budget at the nominal design",
+}
+ANSWER_MIN = 3
 RULE = ("Recommendation rule: of the pointing options whose every verdict (the trade "
         "table's pass/fail cells and the combined budget) is a pass, the one with the largest "
         "budget margin.")
@@ -44,6 +61,7 @@ class Summary:
     """What page 1 shows; ``problems`` lists what is missing, in words."""
 
     options: pd.DataFrame | None = None
+    answer: pd.DataFrame | None = None
     conclusion: str = ""
     budget: pd.DataFrame | None = None
     budget_figure: object = None
@@ -79,6 +97,25 @@ def options_as_rows(frame: pd.DataFrame) -> pd.DataFrame:
                     row[f"{r.criterion}: {str(verdict)[len(option) + 1:]}"] = r[verdict]
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def answer_table(options: pd.DataFrame) -> pd.DataFrame:
+    """Page 1's table: the :data:`ANSWER_COLUMNS` of ``options``, under their page-1
+    headings.
+
+    A text cell that only says why a value does not apply (``n/a: ...``) prints as
+    ``n/a`` with the report's footnote; the reason stays in the full table. With fewer
+    than :data:`ANSWER_MIN` of the columns present, ``options`` comes back unchanged.
+    """
+    keys = [k for k in ANSWER_COLUMNS if k in options.columns]
+    if len(keys) < ANSWER_MIN:
+        return options
+    return options[keys].astype(object).map(_dropped_reason).rename(columns=ANSWER_COLUMNS)
+
+
+def _dropped_reason(value):
+    """None for a cell that only says why a value does not apply, else the value."""
+    return None if isinstance(value, str) and value.startswith("n/a") else value
 
 
 def _family(option: str) -> str:
@@ -170,6 +207,7 @@ def build(outcomes) -> Summary:
                           "is no answer per option.")
     else:
         s.options = options_as_rows(trade.result.tables[SUMMARY_TABLE][1])
+        s.answer = answer_table(s.options)
     if trade is not None and trade.result is not None:
         s.conclusion = trade.result.notes[0] if trade.result.notes else ""
         if not s.conclusion:

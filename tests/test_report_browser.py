@@ -1,10 +1,11 @@
 """The rendered report, checked as a reader sees it (``make test-browser``).
 
 The PDF is read back with poppler's ``pdftotext -bbox``: no word may lie outside
-the printable area of its page, and page 1 must name the recommended option
-and give a number for each option. The HTML is loaded in headless Chromium at
-1400 px and 420 px: no table container may be wider than the viewport, and a
-screenshot must show something (pixel variance, not file size).
+the printable area of its page, and page 1 must state the recommendation (or
+that there is none) and hold the whole answer-per-option table, every number of
+it. The HTML is loaded in headless Chromium at 1400 px and 420 px: no table
+container may be wider than the viewport, and a screenshot must show something
+(pixel variance, not file size).
 
 The studies run once with the result cache: ``$ARCSEC_CACHE_DIR`` when set,
 else a folder beside pytest's temporary directories that later runs reuse
@@ -102,13 +103,16 @@ def test_page_one_answers_per_option(rendered, report_outcomes):
     first = " ".join(word for word, *_ in pages[0][2])
     s = summary.build(report_outcomes)
     assert s.options is not None and not s.problems, s.problems
-    assert s.recommended and f"Recommended option: {s.recommended}" in first
-    for _, row in s.options.iterrows():
+    said = f"Recommended option: {s.recommended}" if s.recommended else "No option recommended"
+    assert said in first
+    assert s.answer is not s.options, "page 1 prints the whole trade table"
+    for _, row in s.answer.iterrows():
         option = str(row.iloc[0])
-        assert option in first, option
+        assert " ".join(option.split()) in first, option
         numbers = [cell(v).text for v in row.iloc[1:] if cell(v).numeric and
                    not cell(v).footnote]
-        assert numbers and any(n in first for n in numbers), (option, numbers)
+        missing = [n for n in numbers if n not in first]
+        assert numbers and not missing, (option, missing)
     assert re.search(r"\d\s*Hz", first) and "margin" in first
 
 

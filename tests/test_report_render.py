@@ -208,6 +208,23 @@ def test_page_one_comes_from_the_numbers():
     assert "Pointing-stability budget per option" in page_one     # caption from the title
 
 
+def test_page_one_prints_the_answer_columns_of_a_wide_trade_table():
+    wide = [{"option": o["option"], "requirement": "+-1 arcsec peak, crew motion",
+             "sized bandwidth (Hz)": o["sized_bandwidth_hz"], "seed bandwidth": "1 Hz (H10)",
+             "sized interface frequency (Hz)": 3.0 if o["option"] != "FP" else
+             "n/a: no compliant interface", "gain margin (dB)": o["gain_margin_db"],
+             "phase margin (deg)": 40.0, "disk margin": 0.5,
+             "meets the requirement": o["budget_verdict"]} for o in OPTIONS]
+    answer = summary.answer_table(pd.DataFrame(wide))
+    assert list(answer.columns) == [summary.ANSWER_COLUMNS[k] for k in summary.ANSWER_COLUMNS
+                                    if k in wide[0]]
+    assert cell(answer.iloc[2, 3]).text == "n/a" and answer.iloc[0, 3] == 3.0
+    html = render_html([StudyOutcome("ips-trade", _trade(wide))])
+    page_one = unescape(html[html.index('id="summary"'):html.index('class="print-contents"')])
+    assert "Sized loop bandwidth (Hz)" in page_one and "1 Hz (H10)" not in page_one
+    assert 'href="#ips-trade"' in page_one and "no compliant interface" not in page_one
+
+
 @pytest.mark.parametrize("outcomes, says", [
     ([], "was not run"),
     ([StudyOutcome("ips-trade", None, "RuntimeError: boom")], "failed (RuntimeError: boom)"),

@@ -127,7 +127,8 @@ def run(config: Config) -> StudyResult:
                                              if isinstance(v, list) else v)
                                           for k, v in d.items() if k not in ("option",)}})
     result.add_table("design_points", "Every parameter fixing each design point (SI: deg, "
-                     "N/m, Hz, m, N)", pd.DataFrame(points).fillna("n/a for this plant")
+                     "N/m, Hz, m, N)", pd.DataFrame(points).astype(object)
+                     .fillna("n/a for this plant")
                      .astype(str))
     sens = []
     for key, (_, r, _) in sized.items():
