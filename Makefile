@@ -23,8 +23,8 @@ test: $(STAMP)
 test-slow: $(STAMP)
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q -n 2 --dist loadfile -m slow
 
-# The rendered report in poppler and headless Chromium; studies come from the result
-# cache ($$ARCSEC_CACHE_DIR, else a folder beside pytest's temporary directories).
+# The rendered report in poppler and headless Chromium (studies come from their own result
+# cache, a folder beside pytest's temporary directories that later runs reuse).
 test-browser: $(STAMP)
 	command -v chromium >/dev/null 2>&1 && command -v pdftotext >/dev/null 2>&1 || \
 	  (apt-get update -qq && apt-get install -y -qq chromium poppler-utils)

@@ -33,7 +33,7 @@ from arcsec.reports.captions import figure_caption
 from arcsec.reports.format import Cell, cell
 from arcsec.reports.labels import tidy
 from arcsec.reports.markup import blocks, first_paragraph, inline, to_html
-from arcsec.reports.tables import Layout, layout
+from arcsec.reports.tables import SUMMARY_CHARS, Layout, layout
 from arcsec.studies.framework.figures import figure_svg
 from arcsec.studies.framework.io import atomic_write
 from arcsec.studies.framework.runner import StudyOutcome
@@ -192,7 +192,7 @@ def _summary_view(outcomes: list[StudyOutcome], count: _Numbering) -> dict:
     s = summary.build(outcomes)
     view = {"s": s, "requirement": summary.REQUIREMENT, "rule": summary.RULE,
             "trade": summary.TRADE_STUDY,
-            "options": layout(s.answer) if s.answer is not None else None,
+            "options": layout(s.answer, SUMMARY_CHARS) if s.answer is not None else None,
             "figure": None, "budget": None}
     if s.budget_figure is not None:
         view["figure"] = _figure(summary.BUDGET_STUDY, summary.BUDGET_FIGURE + "-summary",

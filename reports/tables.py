@@ -22,10 +22,14 @@ from arcsec.reports.labels import label
 #: Printable width of a portrait A4 page (15 mm margins) in characters of the 8 pt
 #: table font (DejaVu Sans, about 0.6 em a character), less a safety allowance.
 PAGE_CHARS = 104
+#: The same width in characters of page 1's 7 pt table font.
+SUMMARY_CHARS = PAGE_CHARS * 8 // 7
 #: Characters a cell's padding and rule take.
 CELL_PAD = 2
 #: A text column is never narrowed below this many characters (or its longest word).
 TEXT_MIN = 14
+#: A header wraps between words down to its longest word, but not below this many characters.
+HEADER_MIN = 8
 #: Tables with at most this many rows may be transposed.
 TRANSPOSE_MAX_ROWS = 8
 #: At most this many leading text columns count as the key repeated in each part.
@@ -63,10 +67,16 @@ class _Column:
     @property
     def width(self) -> int:
         """Least characters the column needs (headers wrap between words; numbers never)."""
-        need = text_width(self.header, True)
+        need = header_width(self.header)
         for c in self.cells:
             need = max(need, text_width(c.text, not c.numeric))
         return need + CELL_PAD
+
+
+def header_width(text: str) -> int:
+    """Least characters a header needs: it wraps between words, down to :data:`HEADER_MIN`."""
+    longest = max((len(w) for w in text.split()), default=0)
+    return max(longest, min(len(text), HEADER_MIN))
 
 
 def text_width(text: str, wraps: bool) -> int:

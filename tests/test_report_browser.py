@@ -7,9 +7,10 @@ it. The HTML is loaded in headless Chromium at 1400 px and 420 px: no table
 container may be wider than the viewport, and a screenshot must show something
 (pixel variance, not file size).
 
-The studies run once with the result cache: ``$ARCSEC_CACHE_DIR`` when set,
-else a folder beside pytest's temporary directories that later runs reuse
-(the cache key covers code, parameters and config, so it cannot go stale).
+The studies run once with their own result cache, a folder beside pytest's
+temporary directories that later runs reuse (the cache key covers code,
+parameters and config, so it cannot go stale; the session's hermetic cache is
+deleted with its temporary folder).
 These tests render the whole report, so they run only when
 ``ARCSEC_BROWSER_TESTS=1`` (``make test-browser`` sets it), not in ``make test``.
 """
@@ -55,8 +56,10 @@ def report_outcomes(tmp_path_factory):
     """Every study's outcome, from the result cache (filled on the first run)."""
     from conftest import REDUCED
 
-    cache = os.environ.get("ARCSEC_CACHE_DIR") or str(
-        tmp_path_factory.getbasetemp().parent / "arcsec-report-cache")
+    root = tmp_path_factory.getbasetemp().parent
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent
+    cache = str(root / "arcsec-report-cache")
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("ARCSEC_CACHE_DIR", cache)
         return [run_named(name, REDUCED.get(name), use_cache=True) for name in STUDIES]

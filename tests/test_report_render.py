@@ -89,11 +89,11 @@ def test_docstring_markup_renders_and_escapes():
 
 
 def _width(part) -> int:
-    from arcsec.reports.tables import CELL_PAD, text_width
+    from arcsec.reports.tables import CELL_PAD, HEADER_MIN, text_width
 
     total = 0
     for j, header in enumerate(part.header):
-        need = text_width(header, True)
+        need = max([len(w) for w in header.split()] + [min(len(header), HEADER_MIN)])
         for row in part.rows:
             need = max(need, text_width(row[j].text, not row[j].numeric))
         total += need + CELL_PAD
