@@ -15,9 +15,11 @@ converted to their value: ``"0.7 percent"`` is 0.007.
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 
+import numpy as np
 import pint
 
 ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
@@ -257,6 +259,7 @@ def _closing_bracket(text: str) -> int:
     return -1
 
 
+@functools.lru_cache(maxsize=1024)
 def parse_unit(text: str) -> pint.Unit:
     """A unit expression such as ``"N*m/rad"`` or ``"percent"``; ``""`` is dimensionless.
 
@@ -345,8 +348,18 @@ def to_si(magnitude, unit: str, dimension: str) -> float:
     pint.UndefinedUnitError
         For an unknown unit name (raised by pint).
     """
-    q = ureg.Quantity(magnitude, ureg.parse_units(unit) if unit else ureg.dimensionless)
-    return q.to(SI_UNITS[dimension] or ureg.dimensionless).magnitude
+    factor = _si_factor(unit, dimension)
+    if isinstance(magnitude, list | tuple | np.ndarray):
+        return np.asarray(magnitude, dtype=float) * factor
+    return magnitude * factor
+
+
+@functools.lru_cache(maxsize=1024)
+def _si_factor(unit: str, dimension: str) -> float:
+    """What one ``unit`` is in the SI unit of ``dimension`` (every unit here is a pure
+    multiple: no offset units such as degrees Celsius)."""
+    q = ureg.Quantity(1.0, ureg.parse_units(unit) if unit else ureg.dimensionless)
+    return float(q.to(SI_UNITS[dimension] or ureg.dimensionless).magnitude)
 
 
 def unit_dimensionality(unit: str) -> str:
