@@ -504,8 +504,31 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
     """
     path = Path(path)
     file = str(path)
+    text = read_text_file(path, "a parameter file (TOML, UTF-8)")
+    memo = _LOADED.get((file, text, id(schemas)))
+    if memo is not None and memo[0] is schemas:
+        return memo[1]
+    params = _parse(file, text, schemas)
+    for p in params.params.values():
+        if isinstance(p.value, np.ndarray):
+            p.value.setflags(write=False)
+    if len(_LOADED) >= _LOADED_MAX:
+        del _LOADED[next(iter(_LOADED))]
+    _LOADED[(file, text, id(schemas))] = (schemas, params)
+    return params
+
+
+#: Files already validated: ``(path, text, id(schemas)) -> (schemas, ParamSet)``, oldest
+#: first. The file is read on every call, so an edit is seen; the arrays of a returned
+#: ParamSet are read-only, so no caller can change what the next one gets.
+_LOADED: dict[tuple[str, str, int], tuple[Mapping, ParamSet]] = {}
+_LOADED_MAX = 256
+
+
+def _parse(file: str, text: str, schemas: Mapping[str, dict[str, Spec]]) -> ParamSet:
+    """Validate the text of parameter file ``file`` (:func:`load_params` without the memo)."""
     try:
-        raw = tomllib.loads(read_text_file(path, "a parameter file (TOML, UTF-8)"))
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParamError(file, None, f"malformed TOML: {exc}") from None
     except RecursionError:
