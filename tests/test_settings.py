@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import typing
 from typing import Literal
 
@@ -60,6 +61,19 @@ def test_declared_ranges_and_choices():
         with pytest.raises(ParamError) as exc:
             apply_sets(Example(), {key: text})
         assert exc.value.key == key and needle in str(exc.value), str(exc.value)
+
+
+def test_tuple_items_may_hold_bracketed_commas():
+    config = STUDIES["calibration-validation"].Config
+    wanted = ("H9 (1 Hz, 3.2 cm)", "H2", "H9 (2 Hz, 8.9 cm)")
+    for text in ("(H9 (1 Hz, 3.2 cm), H2, H9 (2 Hz, 8.9 cm))",
+                 "H9 (1 Hz, 3.2 cm), H2,H9 (2 Hz, 8.9 cm)"):
+        assert apply_sets(config(), {"refit_targets": text}).refit_targets == wanted
+    assert apply_sets(config(), {"refit_targets": "H9 (1 Hz, 3.2 cm)"}).refit_targets == (
+        "H9 (1 Hz, 3.2 cm)",)
+    for text, needle in (("(H2, H3", "unclosed '('"), ("H9 (1 Hz", "not one of the allowed")):
+        with pytest.raises(ParamError, match=re.escape(needle)):
+            apply_sets(config(), {"refit_targets": text})
 
 
 def test_suffix_ranges():
@@ -123,9 +137,10 @@ def valid_settings(draw):
 @given(valid_settings())
 def test_valid_values_read_back_exactly(case):
     f, hint, value = case
-    if typing.get_origin(hint) is tuple and typing.get_args(hint)[0] is str:
-        # free text items cannot hold the separator
-        value = tuple(v for v in value if v and "," not in v) or ("x",)
+    if (typing.get_origin(hint) is tuple and typing.get_args(hint)[0] is str
+            and not f.metadata.get("choices")):
+        # free text items cannot hold the separator or brackets (choices may: they nest)
+        value = tuple(v for v in value if v and not set(v) & set(",()[]")) or ("x",)
     assert parse_setting(f, hint, _text(value)) == value
 
 
