@@ -2,19 +2,24 @@
 
 :class:`SisoResponse` balances ``A`` (diagonal scaling only), reduces it once
 to complex Schur form ``A = Z T Z^H`` (unitary, so backward stable) and then
-solves ``(jω I - T) x = Z^H b`` by back substitution at every frequency. This
-is the Hessenberg approach carried one step further: the triangular ``T``
-shares all its off-diagonal entries across frequencies, so a whole grid is
-solved with blocked matrix products in O(n² · n_ω) work and O(n · n_ω) memory,
-and it stays exact for defective (rigid-body) eigenvalues where an
-eigendecomposition would not. The unitary reduction is only normwise
-backward stable (error ``eps·||A||``, which near a slow lightly damped mode
-of a model with fast modes is 1e-9..1e-8 relative), so every returned value
-is corrected by iterative refinement against the original ``A``: the
-residual ``B - (jωI - A) x`` uses ``A`` itself and the correction is solved in
-Schur form. Fixed-precision refinement converges to the solution with a
-componentwise small residual, the accuracy of an LU solve of the original
-system (Skeel 1980; Higham, *Accuracy and Stability*, §12.2).
+splits the triangular ``T`` into a block-diagonal form ``T = Y D Y^-1``
+(Bavely & Stewart, "An algorithm for computing reducing subspaces by block
+diagonalization", SIAM J. Numer. Anal. 1979): ``Y`` is unit upper triangular
+and a group of eigenvalues is split off only where the decoupling Sylvester
+solution stays below :data:`_DECOUPLING_BOUND`, so ``Y`` is well conditioned,
+and nearly coincident or defective eigenvalues (rigid-body double
+integrators) stay together in one triangular diagonal block of ``D``, where
+they are solved by back substitution and stay exact. Solving
+``(jω I - D) w = Y^-1 Z^H b`` then costs O(n) per frequency (a partial-fraction
+sum over the 1×1 blocks), a whole grid O(n · n_ω). The reductions are only
+normwise backward stable (error ``eps·||A||``, which near a slow lightly
+damped mode of a model with fast modes is 1e-9..1e-8 relative), so every
+returned exact value is corrected by iterative refinement against the
+original ``A``: the residual ``B - (jωI - A) x`` uses ``A`` itself and the
+correction is solved in the block form, until a correction is below
+:data:`_REFINED` of the state. Fixed-precision refinement converges to the
+solution with a componentwise small residual, the accuracy of an LU solve of
+the original system (Skeel 1980; Higham, *Accuracy and Stability*, §12.2).
 
 :func:`frequency_grid` builds the default analysis grid: logarithmic over two
 decades beyond the characteristic frequencies, plus points packed within a
@@ -29,11 +34,18 @@ import scipy.linalg
 
 from arcsec.design.lti import abcd, rigid_tolerance
 
-_BLOCK = 48  # rows per block of the blocked back substitution
-#: Iterative-refinement steps against the original matrices (one suffices in fixed precision
-#: to reach componentwise backward stability when the Schur solve is accurate to a few digits).
-_REFINEMENT_STEPS = 1
-_ZTRTRS = scipy.linalg.lapack.ztrtrs
+#: Largest entry (dimensionless) of a decoupling solution ``X`` that splits a group of
+#: eigenvalues of the Schur form off from the rest; a larger one keeps them in one block.
+_DECOUPLING_BOUND = 100.0
+#: Iterative refinement stops once a correction is at most this fraction of the state
+#: (max norm): the next one would be below rounding, since refinement in fixed precision
+#: contracts the error by about the solver's relative accuracy per step.
+_REFINED = 1e-8
+#: Most refinement steps (the first is always taken).
+_REFINEMENT_MAX = 4
+_SCAN_CHUNK = 256  # frequencies per chunk of the scan (temporaries stay in cache)
+_TRMM = scipy.linalg.blas.ztrmm
+_TRSM = scipy.linalg.blas.ztrsm
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
 _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4, 8])
 
@@ -65,19 +77,54 @@ def siso_abcd(sys, what: str = "this analysis"):
     return A, B, C, D
 
 
+def _block_diagonalize(T: np.ndarray):
+    """Block starts and unit upper triangular ``Y`` with ``T Y = Y D``, D the diagonal blocks.
+
+    Rows from the bottom up: row i of ``T Y = Y D`` beyond its own block reads
+    ``Y_i (D_22 - T_ii I) = T[i, i+1:] Y[i+1:, :]``, solved with the blocks found
+    so far (divisions for 1×1 blocks, a short recursion in larger ones). Where an
+    entry exceeds :data:`_DECOUPLING_BOUND` (``T_ii`` too close to an eigenvalue
+    below), row i joins every block down to the last such column, and its entries
+    inside the merged block are dropped (``Y`` is the identity there); the entries
+    beyond a block do not depend on how the rows above it are grouped.
+    """
+    n = T.shape[0]
+    lam = np.diag(T)
+    Y = np.eye(n, dtype=complex)
+    ends = np.arange(1, n + 1)  # ends[k]: end (exclusive) of the block holding row k
+    larger = []  # (start, end) of the blocks below row i that are larger than 1×1
+    with np.errstate(divide="ignore", invalid="ignore"):  # equal eigenvalues: inf/nan, merged
+        for i in range(n - 2, -1, -1):
+            g = T[i, i + 1:] @ Y[i + 1:, i + 1:]
+            gap = lam[i + 1:] - lam[i]
+            y = g / gap
+            for k, e in larger:  # forward recursion y_K (T_KK - T_ii I) = g_K
+                for c in range(k + 1 - i - 1, e - i - 1):
+                    y[c] = (g[c] - y[k - i - 1:c] @ T[k:c + i + 1, c + i + 1]) / gap[c]
+            far = np.flatnonzero(~(np.abs(y) <= _DECOUPLING_BOUND))
+            if far.size:
+                end = int(ends[far[-1] + i + 1])
+                Y[i + 1:end, i + 1:end] = np.eye(end - i - 1)
+                y[:end - i - 1] = 0.0
+                ends[i:end] = end
+                larger = [(k, e) for k, e in larger if k >= end] + [(i, end)]
+            Y[i, i + 1:] = y
+    return np.unique(np.concatenate(([0], ends))), Y
+
+
 class SisoResponse:
     """Frequency response ``G(jω) = C (jωI - A)^-1 B + D`` of a SISO system.
 
     Build once, then call with an array of frequencies ``omega`` (rad/s, any
     shape; returns the complex response of that shape) or use :meth:`at` for one
-    frequency. Both are *exact*: the Schur-form solution is corrected by
-    iterative refinement against the original matrices (the residual
-    ``B - (jωI - A) x`` is formed with ``A`` itself, the correction solved in
-    Schur form), which gives the componentwise accuracy of an LU solve of
-    ``(jωI - A) x = B`` near every mode, where the unitary reduction alone
-    loses digits to ``eps·||A||`` (1e-9..1e-8 relative near low-frequency
-    modes of stiff flexible models). :meth:`scan` is the unrefined blocked
-    solve, for locating crossings on a dense grid before they are refined.
+    frequency. Both are *exact*: the block-diagonal Schur-form solution is
+    corrected by iterative refinement against the original matrices (the
+    residual ``B - (jωI - A) x`` is formed with ``A`` itself, the correction
+    solved in the block form), which gives the componentwise accuracy of an LU
+    solve of ``(jωI - A) x = B`` near every mode, where the reductions alone
+    lose digits to ``eps·||A||`` (1e-9..1e-8 relative near low-frequency
+    modes of stiff flexible models). :meth:`scan` is the unrefined solve, for
+    locating crossings on a dense grid before they are refined.
 
     Parameters
     ----------
@@ -99,45 +146,69 @@ class SisoResponse:
         A, B, C, D = siso_abcd(sys, "SisoResponse")
         _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
         T, Z = scipy.linalg.schur(A * scale[None, :] / scale[:, None], output="complex")
+        starts, Y = _block_diagonalize(T)
+        sizes = np.diff(starts)
+        # Block coordinates w in the order: the 1×1 blocks, then the larger blocks grouped
+        # by size (block-major), so each group is a (blocks, size, columns) view.
+        order = [starts[:-1][sizes == 1]]
+        self._groups = []  # (first row, blocks, size, strictly upper parts, diagonals)
+        offset = order[0].size
+        for size in np.unique(sizes[sizes > 1]):
+            rows = starts[:-1][sizes == size][:, None] + np.arange(size)[None, :]
+            block = T[rows[:, :, None], rows[:, None, :]]
+            self._groups.append((offset, rows.shape[0], size, np.triu(block, 1)[:, :, None, :],
+                                 np.diagonal(block, 0, 1, 2)[:, :, None].copy()))
+            order.append(rows.ravel())
+            offset += rows.size
+        order = np.concatenate(order)
+        self._n1 = sizes[sizes == 1].size
         self._T = T
-        self._to_x = Z * scale[:, None]                            # x = S Z y
-        self._to_y = np.ascontiguousarray(Z.conj().T / scale[None, :])  # y = Z^H S^-1 x
+        self._to_x = _TRMM(1.0, Y, Z * scale[:, None], side=1, diag=1)[:, order]  # x = S Z Y w
+        self._to_w = _TRSM(1.0, Y, Z.conj().T / scale[None, :], diag=1)[order]
         self._A = A
-        self._Ac = A.astype(complex)
         self._bx = B[:, 0].astype(complex)
         self._cx = C[0].astype(complex)
-        self._b = self._to_y @ B[:, 0]
-        self._c = (C[0] * scale) @ Z
+        self._b = self._to_w @ B[:, 0]
+        self._c = C[0] @ self._to_x
         self._d = complex(D[0, 0])
         self._sys = (A, B, C, D)
-        self._work = np.asfortranarray(-T)  # -T with jω on the diagonal, reused by at()
-        self._diag = np.diag(T).copy()
-        self._idx = np.arange(T.shape[0])
-        self.poles = self._diag.copy()
+        self.poles = np.diag(T).copy()
+        self._lam = np.diag(T)[order[:self._n1]][:, None]
+        self._residues = self._c[:self._n1] * self._b[:self._n1]
         self.feedthrough = float(D[0, 0])
         self.origin_tol = rigid_tolerance(A)
         self._singular = None
 
-    def _triangular(self, rhs: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """``(s_j I - T)^-1 rhs[:, j]`` for every column j, by blocked back substitution."""
-        n = self._T.shape[0]
-        x = np.empty((n, s.size), dtype=complex)
-        for hi in range(n, 0, -_BLOCK):
-            lo = max(0, hi - _BLOCK)
-            r = rhs[lo:hi] + self._T[lo:hi, hi:] @ x[hi:]
-            for k in range(hi - 1, lo - 1, -1):
-                x[k] = (r[k - lo] + self._T[k, k + 1:hi] @ x[k + 1:hi]) / (s - self._T[k, k])
-        return x
+    def _block_solve(self, v: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """``(s_j I - D)^-1 v[:, j]`` for every column j (D the block-diagonal form)."""
+        w = np.empty(v.shape, dtype=complex)
+        n1 = self._n1
+        w[:n1] = v[:n1] / (s - self._lam)
+        for group in self._groups:
+            lo, hi = group[0], group[0] + group[1] * group[2]
+            w[lo:hi] = self._group_solve(group, v[lo:hi].reshape(group[1], group[2], -1),
+                                         s).reshape(hi - lo, -1)
+        return w
 
-    def _residual(self, x: np.ndarray, s) -> np.ndarray:
+    @staticmethod
+    def _group_solve(group, v: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """``(s_j I - T_K)^-1 v[K, :, j]`` for the blocks K of one size, by back substitution."""
+        _, _, size, upper, diag = group
+        w = np.empty(v.shape, dtype=complex)
+        w[:, -1] = v[:, -1] / (s - diag[:, -1])
+        for t in range(size - 2, -1, -1):
+            w[:, t] = (v[:, t] + (upper[:, t, :, t + 1:] @ w[:, t + 1:])[:, 0]) / (s - diag[:, t])
+        return w
+
+    def _residual(self, x: np.ndarray, s: np.ndarray) -> np.ndarray:
         """``B - (sI - A) x`` in the original coordinates (columns of ``x``, one per s)."""
-        if x.ndim == 1:
-            return self._bx - s * x + self._Ac @ x
-        return (self._bx[:, None] - x * s) + (self._A @ x.real + 1j * (self._A @ x.imag))
+        ax = (self._A @ np.ascontiguousarray(x).view(float)).view(complex)  # real A times x
+        return (self._bx[:, None] - x * s) + ax
 
     def scan(self, omega) -> np.ndarray:
-        """Unrefined response at ``omega`` (rad/s): Schur-form solve only, relative error
-        up to about ``eps·||A||/|jω - λ|`` near a pole λ. For locating crossings and peaks.
+        """Unrefined response at ``omega`` (rad/s): block-form solve only, relative error
+        up to about ``eps·||A||/|jω - λ|`` near a pole λ (and absolute error of rounding
+        size ``eps·|C||B|/ω`` in the roll-off). For locating crossings and peaks.
 
         Parameters
         ----------
@@ -150,27 +221,59 @@ class SisoResponse:
             ``G(jω)`` (output units per input unit), the shape of ``omega``.
         """
         omega = np.asarray(omega, dtype=float)
-        s = 1j * omega.ravel()
-        x = self._triangular(np.broadcast_to(self._b[:, None], (self._b.size, s.size)), s)
-        return (self._c @ x + self._d).reshape(omega.shape)
+        w = omega.ravel()
+        out = np.empty(w.size, dtype=complex)
+        p, q, alpha = self._residues.real, self._residues.imag, self._lam.real
+        with np.errstate(divide="ignore", invalid="ignore"):  # ω on an undamped pole: inf/nan
+            for lo in range(0, w.size, _SCAN_CHUNK):
+                # Partial fractions over the 1×1 blocks in real arithmetic: with
+                # jω - λ = -α + jδ, r / (jω - λ) = r (-α - jδ) / (α² + δ²).
+                delta = w[None, lo:lo + _SCAN_CHUNK] - self._lam.imag
+                inv = 1.0 / (alpha ** 2 + delta * delta)
+                frac = delta * inv
+                out[lo:lo + _SCAN_CHUNK] = (q @ frac - (p * alpha[:, 0]) @ inv
+                                            - 1j * ((q * alpha[:, 0]) @ inv + p @ frac))
+            for group in self._groups:
+                lo, hi = group[0], group[0] + group[1] * group[2]
+                v = np.broadcast_to(self._b[lo:hi].reshape(group[1], group[2], 1),
+                                    (group[1], group[2], w.size))
+                out += self._c[lo:hi] @ self._group_solve(group, v, 1j * w).reshape(hi - lo, -1)
+        return (out + self._d).reshape(omega.shape)
+
+    def _refined(self, s: np.ndarray, slope: bool = False):
+        """Block-form solutions refined against ``A``, one column per ``s``.
+
+        Returns ``(x, dw, dG)``: the state before the last correction, the last
+        correction in block coordinates (the exact state is ``x + to_x dw``) and, with
+        ``slope``, the block-form ``dG/dω = -j c (sI - D)^-2 b`` (else None), whose second
+        solve shares the first correction's.
+        """
+        k = s.size
+        with np.errstate(divide="ignore", invalid="ignore"):  # s on a pole: inf/nan
+            w0 = self._block_solve(np.broadcast_to(self._b[:, None], (self._b.size, k)), s)
+            x = self._to_x @ w0
+            d_value = None
+            for step in range(_REFINEMENT_MAX):
+                rhs = self._to_w @ self._residual(x, s)
+                if step == 0 and slope:
+                    both = self._block_solve(np.hstack((rhs, w0)), np.concatenate((s, s)))
+                    dw, d_value = both[:, :k], -1j * (self._c @ both[:, k:])
+                else:
+                    dw = self._block_solve(rhs, s)
+                if step == _REFINEMENT_MAX - 1:
+                    break
+                dx = self._to_x @ dw
+                if np.all(np.max(np.abs(dx), axis=0) <= _REFINED * np.max(np.abs(x), axis=0)):
+                    break
+                x = x + dx
+        return x, dw, d_value
 
     def __call__(self, omega) -> np.ndarray:
         """Exact response at the frequencies ``omega`` (rad/s, any shape); complex array."""
         omega = np.asarray(omega, dtype=float)
-        s = 1j * omega.ravel()
-        y = self._triangular(np.broadcast_to(self._b[:, None], (self._b.size, s.size)), s)
-        x = self._to_x @ y
-        for _ in range(_REFINEMENT_STEPS - 1):
-            x += self._to_x @ self._triangular(self._to_y @ self._residual(x, s), s)
-        # The last correction enters only the output: C (x + S Z dy) = C x + c_schur dy.
-        dy = self._triangular(self._to_y @ self._residual(x, s), s)
-        return (self._cx @ x + self._c @ dy + self._d).reshape(omega.shape)
-
-    def _solve(self, s: complex, rhs: np.ndarray) -> np.ndarray:
-        """``(sI - T)^-1 rhs`` by one LAPACK triangular solve (one frequency)."""
-        self._work[self._idx, self._idx] = s - self._diag
-        x, info = _ZTRTRS(self._work, rhs)
-        return x if info == 0 else np.full_like(rhs, complex(np.inf, 0.0))  # s is a pole
+        x, dw, _ = self._refined(1j * omega.ravel())
+        # The last correction enters only the output: C (x + to_x dw) = C x + c dw.
+        return (self._cx @ x + self._c @ dw + self._d).reshape(omega.shape)
 
     def state(self, omega: float) -> np.ndarray:
         """Exact ``(jωI - A)^-1 B`` (original coordinates) at one frequency ``omega`` (rad/s).
@@ -183,14 +286,11 @@ class SisoResponse:
         Returns
         -------
         numpy.ndarray of complex
-            The state response, length n (state units per input unit); infinite
+            The state response, length n (state units per input unit); non-finite
             entries when ``jω`` is a pole.
         """
-        s = 1j * float(omega)
-        x = self._to_x @ self._solve(s, self._b)
-        for _ in range(_REFINEMENT_STEPS):
-            x += self._to_x @ self._solve(s, self._to_y @ self._residual(x, s))
-        return x
+        x, dw, _ = self._refined(np.array([1j * float(omega)]))
+        return (x + self._to_x @ dw)[:, 0]
 
     def at(self, omega: float) -> complex:
         """Exact response at one frequency ``omega`` (rad/s).
@@ -205,29 +305,35 @@ class SisoResponse:
         complex
             ``G(jω)`` (output units per input unit).
         """
-        return complex(self._cx @ self.state(omega) + self._d)
+        return complex(self(float(omega)))
 
-    def with_slope(self, omega: float) -> tuple[complex, complex]:
+    def with_slope(self, omega):
         """Exact ``G(jω)`` and its derivative ``dG/dω = -j C (jωI - A)^-2 B`` (s) at ``omega``.
 
-        The derivative comes from the Schur form alone (it only steers Newton steps).
+        The derivative comes from the block form alone (it only steers root finders).
 
         Parameters
         ----------
-        omega : float
-            Frequency (rad/s).
+        omega : float or array_like of float
+            Frequency or frequencies (rad/s), any shape.
 
         Returns
         -------
-        G : complex
-            Exact ``G(jω)`` (output units per input unit), as :meth:`at`.
-        dG : complex
-            ``dG/dω`` (output units per input unit times s), from the Schur form.
+        G : complex or numpy.ndarray of complex
+            Exact ``G(jω)`` (output units per input unit), as :meth:`at` or
+            :meth:`__call__`; an array of the shape of ``omega`` unless it is a scalar.
+        dG : complex or numpy.ndarray of complex
+            ``dG/dω`` (output units per input unit times s), from the block form, shaped
+            as ``G``.
         """
-        s = 1j * float(omega)
-        y = self._solve(s, self._b)
-        dy = self._solve(s, y)
-        return self.at(omega), complex(-1j * (self._c @ dy))
+        omega_arr = np.asarray(omega, dtype=float)
+        s = 1j * omega_arr.ravel()
+        x, dw, slope = self._refined(s, slope=True)
+        value = (self._cx @ x + self._c @ dw + self._d).reshape(omega_arr.shape)
+        slope = slope.reshape(omega_arr.shape)
+        if omega_arr.ndim == 0:
+            return complex(value), complex(slope)
+        return value, slope
 
     @property
     def pole_at_origin(self) -> bool:

@@ -373,72 +373,121 @@ def _bracketed_root(fun, a: float, b: float) -> float | None:
     return float(scipy.optimize.brentq(fun, a, b, **_BRENT))
 
 
-def _newton_root(fun, slope_fun, a: float, b: float, fa: float, fb: float) -> float | None:
-    """Root of ``fun`` in the bracket [a, b] (``fa``, ``fb`` its values, opposite signs).
+def _scalar(fun_slope, kind: int):
+    """The value part of a vectorised ``fun_slope(w, kind)`` as a function of one ω."""
+    return lambda w: float(fun_slope(np.array([w]), np.array([kind]))[0][0])
 
-    Newton steps on the exact values with the slope from ``slope_fun`` (returns
-    ``(value, slope)``), kept inside the shrinking bracket (bisection when a step
-    leaves it), from the secant point of the bracket. Converged when a step is
-    below 1e-13 relative (quadratic convergence: the error is far below it). Falls
-    back to Brent's method on exact end values after :data:`_NEWTON_MAX` steps;
-    None when those do not change sign (a grid sign change of rounding size).
+
+def _newton_roots(fun_slope, a, b, fa, fb, kind) -> np.ndarray:
+    """Roots of ``fun`` in the brackets [a_i, b_i] (``fa``, ``fb`` its values, opposite signs).
+
+    ``fun_slope(w, kind)`` maps arrays of ω and of function labels to the arrays
+    ``(value, slope)``; all brackets (label ``kind[i]``) are refined together, each by
+    Newton steps on the exact values, kept inside its shrinking bracket (bisection
+    when a step leaves it), from the secant point of the bracket. A bracket has
+    converged when its step is below 1e-13 relative (quadratic convergence: the error
+    is far below it). Brackets not converged after :data:`_NEWTON_MAX` steps fall
+    back to Brent's method on exact end values, and give no root (NaN) when those do
+    not change sign (a grid sign change of rounding size). Returns one entry per bracket.
     """
+    a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
     x = a - fa * (b - a) / (fb - fa)
+    roots = np.full(a.size, np.nan)
+    todo = np.arange(a.size)
     for _ in range(_NEWTON_MAX):
-        f, df = slope_fun(x)
-        if f == 0.0:
-            return float(x)
-        if (f > 0) == (fa > 0):
-            a, fa = x, f
-        else:
-            b, fb = x, f
-        step = f / df if df != 0 and math.isfinite(df) else math.inf
-        if abs(step) <= _NEWTON_RTOL * abs(x):
-            return float(x - step)
-        x = x - step if a < x - step < b else 0.5 * (a + b)
-    return _bracketed_root(fun, a, b)
+        if not todo.size:
+            break
+        f, df = fun_slope(x[todo], kind[todo])
+        zero = f == 0.0
+        roots[todo[zero]] = x[todo[zero]]
+        low = (f > 0) == (fa[todo] > 0)
+        a[todo[low]], fa[todo[low]] = x[todo[low]], f[low]
+        b[todo[~low]], fb[todo[~low]] = x[todo[~low]], f[~low]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where((df != 0) & np.isfinite(df), f / df, np.inf)
+        new = x[todo] - step
+        done = (np.abs(step) <= _NEWTON_RTOL * np.abs(x[todo])) & ~zero
+        roots[todo[done]] = new[done]
+        inside = (a[todo] < new) & (new < b[todo])
+        x[todo] = np.where(inside, new, 0.5 * (a[todo] + b[todo]))
+        todo = todo[~(zero | done)]
+    for i in todo:
+        r = _bracketed_root(_scalar(fun_slope, kind[i]), a[i], b[i])
+        roots[i] = np.nan if r is None else r
+    return roots
 
 
-def _refined_roots(fun, slope_fun, grid: np.ndarray, values: np.ndarray,
-                   candidates: np.ndarray):
-    """Refined roots of ``fun`` (``values`` = fun on ``grid`` from the unrefined scan).
+def _refined_roots(fun_slope, grid: np.ndarray, problems) -> list[np.ndarray]:
+    """Refined roots of each function of ``problems``, all refined together.
 
-    Each grid interval where ``values`` changes sign and one end is a
-    ``candidates`` point gives one root, refined by
-    :func:`_newton_root` on the exact response; a sign change with an end value
+    ``problems`` lists ``(values, candidates)`` per function label 0, 1, ...:
+    ``values`` is the function on ``grid`` from the unrefined scan; ``fun_slope(w,
+    kind)`` maps arrays of ω and labels to the exact ``(fun, dfun/dω)`` arrays. Each
+    grid interval where ``values`` changes sign and one end is a ``candidates`` point
+    gives one root, refined by :func:`_newton_roots`; a sign change with an end value
     below 1e-8 (rounding size for the scan) is first confirmed by exact end values. A
     ``candidates`` grid point where ``|values|`` has a local minimum below
-    :data:`_TANGENCY_BAND` without a sign change is checked for a pair of
-    roots between its neighbours (a near-tangency narrower than the grid step):
-    ``fun`` is extremised there and, if it changes sign, both roots are refined.
+    :data:`_TANGENCY_BAND` without a sign change is checked for a pair of roots
+    between its neighbours (a near-tangency narrower than the grid step): ``fun`` is
+    extremised there (at the root of its slope, to 1e-12 relative, when the exact
+    slope changes sign between the neighbours) and, if it changes sign, both roots
+    are refined with the others. Returns the sorted roots (rad/s) per label.
     """
-    positive = values > 0
-    flips = positive[:-1] != positive[1:]
-    roots = []
-    for i in np.flatnonzero(flips & (candidates[:-1] | candidates[1:])):
-        a, b, fa, fb = grid[i], grid[i + 1], values[i], values[i + 1]
-        if min(abs(fa), abs(fb)) < _SCAN_NOISE:
-            fa, fb = fun(a), fun(b)
-            if fa * fb > 0:
-                continue
-            if fa == 0.0:
-                roots.append(float(a))
-                continue
-        if (r := _newton_root(fun, slope_fun, a, b, fa, fb)) is not None:
-            roots.append(r)
-    mag = np.abs(values)
-    dip = np.zeros(grid.size, dtype=bool)
-    dip[1:-1] = ((mag[1:-1] <= mag[:-2]) & (mag[1:-1] <= mag[2:]) & ~flips[:-1] & ~flips[1:]
-                 & (mag[1:-1] < _TANGENCY_BAND))
-    for i in np.flatnonzero(dip & candidates):
-        sign = 1.0 if positive[i] else -1.0
-        res = scipy.optimize.minimize_scalar(lambda w, sign=sign: sign * fun(w), method="bounded",
-                                             bounds=(grid[i - 1], grid[i + 1]),
-                                             options={"xatol": 1e-12 * grid[i]})
-        if res.fun < 0:
-            roots += [r for r in (_bracketed_root(fun, grid[i - 1], res.x),
-                                  _bracketed_root(fun, res.x, grid[i + 1])) if r is not None]
-    return roots
+    a, b, fa, fb, kind, dips, dip_kind, dip_sign = ([] for _ in range(8))
+    for k, (values, candidates) in enumerate(problems):
+        positive = values > 0
+        flips = positive[:-1] != positive[1:]
+        idx = np.flatnonzero(flips & (candidates[:-1] | candidates[1:]))
+        a.append(grid[idx])
+        b.append(grid[idx + 1])
+        fa.append(values[idx])
+        fb.append(values[idx + 1])
+        kind.append(np.full(idx.size, k))
+        mag = np.abs(values)
+        dip = np.zeros(grid.size, dtype=bool)
+        dip[1:-1] = ((mag[1:-1] <= mag[:-2]) & (mag[1:-1] <= mag[2:]) & ~flips[:-1]
+                     & ~flips[1:] & (mag[1:-1] < _TANGENCY_BAND))
+        i = np.flatnonzero(dip & candidates)
+        dips.append(i)
+        dip_kind.append(np.full(i.size, k))
+        dip_sign.append(np.where(positive[i], 1.0, -1.0))
+    a, b, fa, fb, kind, i, i_kind, sign = map(np.concatenate,
+                                              (a, b, fa, fb, kind, dips, dip_kind, dip_sign))
+    # Exact values where the scan is at rounding level, and at the neighbours of the dips.
+    noisy = np.flatnonzero(np.minimum(np.abs(fa), np.abs(fb)) < _SCAN_NOISE)
+    lo, hi = grid[i - 1], grid[i + 1]
+    f_all, s_all = fun_slope(np.concatenate((a[noisy], b[noisy], lo, hi)),
+                             np.concatenate((kind[noisy], kind[noisy], i_kind, i_kind)))
+    f_noisy, f_dips = np.split(f_all, [2 * noisy.size])
+    fa[noisy], fb[noisy] = np.split(f_noisy, 2)
+    f_lo, f_hi = np.split(f_dips, 2)
+    s_lo, s_hi = np.split(s_all[2 * noisy.size:], 2)
+    at_a = np.zeros(a.size, dtype=bool)
+    at_a[noisy] = fa[noisy] == 0.0
+    keep = np.ones(a.size, dtype=bool)
+    keep[noisy] = ~((fa[noisy] * fb[noisy] > 0) | at_a[noisy])
+    # The extremum of sign·fun between the neighbours of a dip: a root of the slope where it
+    # changes sign there, else (several extrema) bounded scalar minimisation.
+    valley = (sign * s_lo < 0) & (sign * s_hi > 0)
+    w_ext = np.empty(i.size)
+    w_ext[valley] = _illinois_roots(lambda w, idx: fun_slope(w, i_kind[valley][idx])[1],
+                                    lo[valley], hi[valley], s_lo[valley], s_hi[valley],
+                                    1e-12 * grid[i[valley]])
+    for j in np.flatnonzero(~valley):
+        fun = _scalar(fun_slope, i_kind[j])
+        w_ext[j] = scipy.optimize.minimize_scalar(
+            lambda w, sg=sign[j], fun=fun: sg * fun(w), method="bounded",
+            bounds=(lo[j], hi[j]), options={"xatol": 1e-12 * grid[i[j]]}).x
+    f_ext = fun_slope(w_ext, i_kind)[0]
+    pair = sign * f_ext < 0
+    ok_lo, ok_hi = pair & (f_lo * f_ext < 0), pair & (f_hi * f_ext < 0)
+    roots = _newton_roots(fun_slope, *(np.concatenate(v) for v in (
+        (a[keep], lo[ok_lo], w_ext[ok_hi]), (b[keep], w_ext[ok_lo], hi[ok_hi]),
+        (fa[keep], f_lo[ok_lo], f_ext[ok_hi]), (fb[keep], f_ext[ok_lo], f_hi[ok_hi]),
+        (kind[keep], i_kind[ok_lo], i_kind[ok_hi]))))
+    kinds = np.concatenate((kind[keep], i_kind[ok_lo], i_kind[ok_hi]))
+    return [np.sort(np.concatenate((a[at_a & (kind == k)], roots[(kinds == k) & ~np.isnan(roots)])))
+            for k in range(len(problems))]
 
 
 def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Crossing]:
@@ -446,75 +495,125 @@ def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Cro
     ``|L|`` below :data:`MAGNITUDE_FLOOR` are dropped as numerically meaningless."""
     mag = np.abs(Lw)
 
-    def log_mag(w):
-        return math.log(abs(resp.at(w)))
-
-    def log_mag_slope(w):
+    def fun_slope(w, kind):
+        """log|L| and its slope (kind 0), sin∠L and its slope (kind 1)."""
         value, slope = resp.with_slope(w)
-        return math.log(abs(value)), (slope / value).real
-
-    gains = _refined_roots(log_mag, log_mag_slope, grid, np.log(mag),
-                           np.ones(grid.size, dtype=bool))
-    out = [_crossing("gain", w, resp.at(w)) for w in gains]
-
-    def sin_phase(w):
-        value = resp.at(w)
-        return value.imag / abs(value) if value != 0 else 0.0
-
-    def sin_phase_slope(w):
-        value, slope = resp.with_slope(w)
-        if value == 0:
-            return 0.0, 0.0
-        return value.imag / abs(value), value.real / abs(value) * (slope / value).imag
+        size = np.abs(value)
+        nonzero = size > 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = slope / value
+            size_1 = np.where(nonzero, size, 1.0)
+            gain = kind == 0
+            f = np.where(gain, np.log(size), np.where(nonzero, value.imag / size_1, 0.0))
+            df = np.where(gain, ratio.real,
+                          np.where(nonzero, value.real / size_1 * ratio.imag, 0.0))
+        return f, df
 
     with np.errstate(invalid="ignore", divide="ignore"):
         sines = np.where(mag > 0, Lw.imag / np.where(mag > 0, mag, 1.0), 0.0)
     meaningful = mag >= MAGNITUDE_FLOOR
-    for w in _refined_roots(sin_phase, sin_phase_slope, grid, sines,
-                            (Lw.real < 0) & meaningful):
-        value = resp.at(w)
+    gains, phases = _refined_roots(fun_slope, grid,
+                                   [(np.log(mag), np.ones(grid.size, dtype=bool)),
+                                    (sines, (Lw.real < 0) & meaningful)])
+    values = resp(np.concatenate((gains, phases)))
+    out = [_crossing("gain", w, v) for w, v in zip(gains, values[:gains.size], strict=True)]
+    for w, value in zip(phases, values[gains.size:], strict=True):
         if (value.real < 0 and abs(value.imag) <= 1e-6 * abs(value)  # not a jω pole or 0°
                 and abs(value) >= MAGNITUDE_FLOOR):
             out.append(_crossing("phase", w, value))
     # The Nyquist curve also meets the real axis at ω = 0 (no pole there) and ω = ∞.
-    if not resp.pole_at_origin and resp.at(0.0).real < 0:
-        out.append(_crossing("phase", 0.0, resp.at(0.0).real))
+    if not resp.pole_at_origin and (static := resp.at(0.0).real) < 0:
+        out.append(_crossing("phase", 0.0, static))
     if resp.feedthrough < 0 and abs(resp.feedthrough) >= MAGNITUDE_FLOOR:
         out.append(_crossing("phase", math.inf, resp.feedthrough))
     return sorted(out, key=lambda c: (c.freq_rad_s, c.kind))
 
 
-def _peak(resp: SisoResponse, h, dh, grid: np.ndarray, Lw: np.ndarray) -> Peak:
-    """Refined maximum over ω of ``|h(L(jω))|``, started from the grid's local maxima.
+def _illinois_roots(fun, a, b, fa, fb, xtol):
+    """Roots of ``fun`` in the brackets [a_i, b_i] (``fa > 0 > fb`` or the reverse), together.
 
-    ``dh`` is the derivative of ``h`` in L. A grid maximum with neighbours
-    ``lo < ω_i < hi`` is refined by Brent's method on the exact slope
-    ``d|h|/dω = Re(conj(h) h'(L) dL/dω)/|h|`` (to 1e-10 relative in ω) when the
-    slope changes sign over ``[lo, hi]``, else by bounded scalar maximisation.
+    ``fun(x, idx)`` maps an array of ω in the brackets ``idx`` to an array. False
+    position with the Illinois modification (a retained end value is halved), each new
+    point kept at least ``tol = (xtol_i + 1e-12 |x|) / 2`` inside its bracket (as in
+    Brent's method), until a bracket is narrower than ``2 tol``; returns the ends with
+    the smaller ``|fun|``.
     """
-    values = np.abs(h(Lw))
-    padded = np.concatenate(([-np.inf], values, [-np.inf]))
-    local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
-    w_max = float(grid[np.argmax(values)])
-    best = Peak(float(abs(h(resp.at(w_max)))), w_max)
+    a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
+    side = np.zeros(a.size, dtype=int)  # which end was retained last (-1: a, 1: b)
+    todo = np.arange(a.size)
+    while todo.size:
+        ta, tb, tfa, tfb = a[todo], b[todo], fa[todo], fb[todo]
+        tol = 0.5 * (xtol[todo] + _BRENT["rtol"] * np.maximum(np.abs(ta), np.abs(tb)))
+        narrow = tb - ta <= 2 * tol
+        todo, ta, tb, tfa, tfb, tol = (v[~narrow] for v in (todo, ta, tb, tfa, tfb, tol))
+        if not todo.size:
+            break
+        x = np.clip((ta * tfb - tb * tfa) / (tfb - tfa), ta + tol, tb - tol)
+        f = fun(x, todo)
+        hit = f == 0.0
+        a[todo[hit]] = b[todo[hit]] = x[hit]
+        left = ((f > 0) == (tfa > 0)) & ~hit  # the root is in [x, b]
+        right = ~left & ~hit
+        fb[todo[left & (side[todo] == 1)]] *= 0.5
+        fa[todo[right & (side[todo] == -1)]] *= 0.5
+        a[todo[left]], fa[todo[left]] = x[left], f[left]
+        b[todo[right]], fb[todo[right]] = x[right], f[right]
+        side[todo] = np.where(left, 1, -1)
+        todo = todo[~hit]
+    return np.where(np.abs(fa) <= np.abs(fb), a, b)
 
-    def slope(w):
+
+def _peaks(resp: SisoResponse, gains, grid: np.ndarray, Lw: np.ndarray) -> list[Peak]:
+    """Refined maxima over ω of ``|h(L(jω))|`` for every ``(h, dh)`` of ``gains``.
+
+    ``dh`` is the derivative of ``h`` in L. Each is started from the grid's local
+    maxima within :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with
+    neighbours ``lo < ω_i < hi`` is refined on the exact slope
+    ``d|h|/dω = Re(conj(h) h'(L) dL/dω)/|h|`` (to 1e-10 relative in ω; all such
+    brackets together, by :func:`_illinois_roots`) when the slope changes sign over
+    ``[lo, hi]``, else by bounded scalar maximisation.
+    """
+    w_max = np.array([grid[np.argmax(np.abs(h(Lw)))] for h, _ in gains])
+    best = [Peak(float(abs(h(v))), float(w)) for (h, _), w, v in zip(gains, w_max, resp(w_max),
+                                                                      strict=True)]
+    cand = []  # (gain index, grid index)
+    for k, (h, _) in enumerate(gains):
+        values = np.abs(h(Lw))
+        padded = np.concatenate(([-np.inf], values, [-np.inf]))
+        local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
+        cand += [(k, i) for i in local[values[local] >= _PEAK_CANDIDATE_RATIO * best[k].value]]
+    which = np.array([k for k, _ in cand], dtype=int)
+    at = np.array([i for _, i in cand], dtype=int)
+    lo, hi = grid[np.maximum(at - 1, 0)], grid[np.minimum(at + 1, grid.size - 1)]
+
+    def slope(w, which):
         value, d_value = resp.with_slope(w)
-        hv = h(value)
-        return (np.conj(hv) * dh(value) * d_value).real / abs(hv)
+        out = np.empty(w.size)
+        for k, (h, dh) in enumerate(gains):
+            sel = which == k
+            hv = h(value[sel])
+            out[sel] = (np.conj(hv) * dh(value[sel]) * d_value[sel]).real / np.abs(hv)
+        return out
 
-    for i in local[values[local] >= _PEAK_CANDIDATE_RATIO * best.value]:
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        if lo < hi and slope(lo) > 0 > slope(hi):
-            w = scipy.optimize.brentq(slope, lo, hi, xtol=1e-10 * grid[i], rtol=1e-12)
-            peak = float(abs(h(resp.at(w))))
-        else:
-            res = scipy.optimize.minimize_scalar(lambda w: -abs(h(resp.at(w))), bounds=(lo, hi),
-                                                 method="bounded",
-                                                 options={"xatol": 1e-10 * grid[i]})
-            w, peak = float(res.x), float(-res.fun)
-        if peak > best.value:
-            best = Peak(peak, float(w))
+    ends = slope(np.concatenate((lo, hi)), np.concatenate((which, which)))
+    s_lo, s_hi = np.split(ends, 2)
+    brk = (lo < hi) & (s_lo > 0) & (s_hi < 0)
+    w_peak = np.empty(at.size)
+    w_peak[brk] = _illinois_roots(lambda w, idx: slope(w, which[brk][idx]), lo[brk], hi[brk],
+                                  s_lo[brk], s_hi[brk], 1e-10 * grid[at[brk]])
+    values = np.empty(at.size)
+    if brk.any():
+        exact = resp(w_peak[brk])
+        values[brk] = [abs(gains[k][0](v)) for k, v in zip(which[brk], exact, strict=True)]
+    for j in np.flatnonzero(~brk):
+        h = gains[which[j]][0]
+        res = scipy.optimize.minimize_scalar(lambda w, h=h: -abs(h(resp.at(w))),
+                                             bounds=(lo[j], hi[j]), method="bounded",
+                                             options={"xatol": 1e-10 * grid[at[j]]})
+        w_peak[j], values[j] = float(res.x), float(-res.fun)
+    for k, w, peak in zip(which, w_peak, values, strict=True):
+        if peak > best[k].value:
+            best[k] = Peak(float(peak), float(w))
     return best
 
 
@@ -577,18 +676,20 @@ def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
         grid = grid[grid > 0]
     Lw = resp.scan(grid)
     shift = (skew - 1) / 2
+
     def sensitivity_slope(v):
         return -1 / (1 + v) ** 2
 
-    disk_peak = _peak(resp, lambda v: 1 / (1 + v) + shift, sensitivity_slope, grid, Lw)
+    disk_peak, ms, mt = _peaks(resp, [(lambda v: 1 / (1 + v) + shift, sensitivity_slope),
+                                      (lambda v: 1 / (1 + v), sensitivity_slope),
+                                      (lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2)],
+                               grid, Lw)
     disk = DiskMargin.from_alpha(1 / disk_peak.value if stable else 0.0, skew,
                                  disk_peak.freq_rad_s)
     return LoopMargins(
         stable=bool(stable), closed_loop_abscissa=abscissa,
-        crossings=tuple(_crossings(resp, grid, Lw)),
-        ms=_peak(resp, lambda v: 1 / (1 + v), sensitivity_slope, grid, Lw),
-        mt=_peak(resp, lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2, grid, Lw),
-        disk=disk, n_grid=int(grid.size))
+        crossings=tuple(_crossings(resp, grid, Lw)), ms=ms, mt=mt, disk=disk,
+        n_grid=int(grid.size))
 
 
 def loop_at_a_time_margins(L, omega=None, **kwargs) -> dict[str, LoopMargins]:
