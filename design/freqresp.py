@@ -29,6 +29,8 @@ resonances and anti-resonances are never stepped over.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.linalg
 
@@ -240,24 +242,28 @@ class SisoResponse:
                 out += self._c[lo:hi] @ self._group_solve(group, v, 1j * w).reshape(hi - lo, -1)
         return (out + self._d).reshape(omega.shape)
 
-    def _refined(self, s: np.ndarray, slope: bool = False):
+    def _refined(self, s: np.ndarray, derivatives: int = 0):
         """Block-form solutions refined against ``A``, one column per ``s``.
 
         Returns ``(x, dw, dG)``: the state before the last correction, the last
-        correction in block coordinates (the exact state is ``x + to_x dw``) and, with
-        ``slope``, the block-form ``dG/dω = -j c (sI - D)^-2 b`` (else None), whose second
-        solve shares the first correction's.
+        correction in block coordinates (the exact state is ``x + to_x dw``) and the
+        block-form ``d^k G/dω^k = k! (-j)^k c (sI - D)^-(k+1) b`` for k = 1..``derivatives``
+        (the first of those solves shares the first correction's).
         """
         k = s.size
+        d_values = []
         with np.errstate(divide="ignore", invalid="ignore"):  # s on a pole: inf/nan
-            w0 = self._block_solve(np.broadcast_to(self._b[:, None], (self._b.size, k)), s)
-            x = self._to_x @ w0
-            d_value = None
+            w = self._block_solve(np.broadcast_to(self._b[:, None], (self._b.size, k)), s)
+            x = self._to_x @ w
             for step in range(_REFINEMENT_MAX):
                 rhs = self._to_w @ self._residual(x, s)
-                if step == 0 and slope:
-                    both = self._block_solve(np.hstack((rhs, w0)), np.concatenate((s, s)))
-                    dw, d_value = both[:, :k], -1j * (self._c @ both[:, k:])
+                if step == 0 and derivatives:
+                    both = self._block_solve(np.hstack((rhs, w)), np.concatenate((s, s)))
+                    dw, w = both[:, :k], both[:, k:]
+                    d_values.append(-1j * (self._c @ w))
+                    for order in range(2, derivatives + 1):
+                        w = self._block_solve(w, s)
+                        d_values.append(math.factorial(order) * (-1j) ** order * (self._c @ w))
                 else:
                     dw = self._block_solve(rhs, s)
                 if step == _REFINEMENT_MAX - 1:
@@ -266,7 +272,7 @@ class SisoResponse:
                 if np.all(np.max(np.abs(dx), axis=0) <= _REFINED * np.max(np.abs(x), axis=0)):
                     break
                 x = x + dx
-        return x, dw, d_value
+        return x, dw, d_values
 
     def __call__(self, omega) -> np.ndarray:
         """Exact response at the frequencies ``omega`` (rad/s, any shape); complex array."""
@@ -307,15 +313,17 @@ class SisoResponse:
         """
         return complex(self(float(omega)))
 
-    def with_slope(self, omega):
+    def with_slope(self, omega, second: bool = False):
         """Exact ``G(jω)`` and its derivative ``dG/dω = -j C (jωI - A)^-2 B`` (s) at ``omega``.
 
-        The derivative comes from the block form alone (it only steers root finders).
+        The derivatives come from the block form alone (they only steer root finders).
 
         Parameters
         ----------
         omega : float or array_like of float
             Frequency or frequencies (rad/s), any shape.
+        second : bool, optional
+            Also return ``d²G/dω² = -2 C (jωI - A)^-3 B``.
 
         Returns
         -------
@@ -325,15 +333,17 @@ class SisoResponse:
         dG : complex or numpy.ndarray of complex
             ``dG/dω`` (output units per input unit times s), from the block form, shaped
             as ``G``.
+        d2G : complex or numpy.ndarray of complex
+            Only with ``second``: ``d²G/dω²`` (output units per input unit times s²),
+            from the block form, shaped as ``G``.
         """
         omega_arr = np.asarray(omega, dtype=float)
         s = 1j * omega_arr.ravel()
-        x, dw, slope = self._refined(s, slope=True)
-        value = (self._cx @ x + self._c @ dw + self._d).reshape(omega_arr.shape)
-        slope = slope.reshape(omega_arr.shape)
+        x, dw, d_values = self._refined(s, 2 if second else 1)
+        out = [self._cx @ x + self._c @ dw + self._d, *d_values]
         if omega_arr.ndim == 0:
-            return complex(value), complex(slope)
-        return value, slope
+            return tuple(complex(v[0]) for v in out)
+        return tuple(v.reshape(omega_arr.shape) for v in out)
 
     @property
     def pole_at_origin(self) -> bool:

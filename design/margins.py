@@ -417,21 +417,23 @@ def _newton_roots(fun_slope, a, b, fa, fb, kind) -> np.ndarray:
     return roots
 
 
-def _refined_roots(fun_slope, grid: np.ndarray, problems) -> list[np.ndarray]:
+def _refined_roots(derivatives, grid: np.ndarray, problems) -> list[np.ndarray]:
     """Refined roots of each function of ``problems``, all refined together.
 
     ``problems`` lists ``(values, candidates)`` per function label 0, 1, ...:
-    ``values`` is the function on ``grid`` from the unrefined scan; ``fun_slope(w,
-    kind)`` maps arrays of ω and labels to the exact ``(fun, dfun/dω)`` arrays. Each
-    grid interval where ``values`` changes sign and one end is a ``candidates`` point
-    gives one root, refined by :func:`_newton_roots`; a sign change with an end value
-    below 1e-8 (rounding size for the scan) is first confirmed by exact end values. A
+    ``values`` is the function on ``grid`` from the unrefined scan;
+    ``derivatives(w, kind, order)`` maps arrays of ω and labels to the exact arrays
+    ``(f, df/dω)`` (order 0) or ``(df/dω, d²f/dω²)`` (order 1). Each grid interval
+    where ``values`` changes sign and one end is a ``candidates`` point gives one root,
+    refined by :func:`_newton_roots`; a sign change with an end value below 1e-8
+    (rounding size for the scan) is first confirmed by exact end values. A
     ``candidates`` grid point where ``|values|`` has a local minimum below
     :data:`_TANGENCY_BAND` without a sign change is checked for a pair of roots
-    between its neighbours (a near-tangency narrower than the grid step): ``fun`` is
-    extremised there (at the root of its slope, to 1e-12 relative, when the exact
-    slope changes sign between the neighbours) and, if it changes sign, both roots
-    are refined with the others. Returns the sorted roots (rad/s) per label.
+    between its neighbours (a near-tangency narrower than the grid step): ``f`` is
+    extremised there (Newton on its slope when the slope changes sign between the
+    neighbours, else bounded scalar minimisation to 1e-12 relative) and, if it changes
+    sign, both roots are refined with the others. Returns the sorted roots (rad/s)
+    per label.
     """
     a, b, fa, fb, kind, dips, dip_kind, dip_sign = ([] for _ in range(8))
     for k, (values, candidates) in enumerate(problems):
@@ -453,11 +455,15 @@ def _refined_roots(fun_slope, grid: np.ndarray, problems) -> list[np.ndarray]:
         dip_sign.append(np.where(positive[i], 1.0, -1.0))
     a, b, fa, fb, kind, i, i_kind, sign = map(np.concatenate,
                                               (a, b, fa, fb, kind, dips, dip_kind, dip_sign))
+
+    def value_slope(w, k):
+        return derivatives(w, k, 0)
+
     # Exact values where the scan is at rounding level, and at the neighbours of the dips.
     noisy = np.flatnonzero(np.minimum(np.abs(fa), np.abs(fb)) < _SCAN_NOISE)
     lo, hi = grid[i - 1], grid[i + 1]
-    f_all, s_all = fun_slope(np.concatenate((a[noisy], b[noisy], lo, hi)),
-                             np.concatenate((kind[noisy], kind[noisy], i_kind, i_kind)))
+    f_all, s_all = value_slope(np.concatenate((a[noisy], b[noisy], lo, hi)),
+                               np.concatenate((kind[noisy], kind[noisy], i_kind, i_kind)))
     f_noisy, f_dips = np.split(f_all, [2 * noisy.size])
     fa[noisy], fb[noisy] = np.split(f_noisy, 2)
     f_lo, f_hi = np.split(f_dips, 2)
@@ -466,27 +472,26 @@ def _refined_roots(fun_slope, grid: np.ndarray, problems) -> list[np.ndarray]:
     at_a[noisy] = fa[noisy] == 0.0
     keep = np.ones(a.size, dtype=bool)
     keep[noisy] = ~((fa[noisy] * fb[noisy] > 0) | at_a[noisy])
-    # The extremum of sign·fun between the neighbours of a dip: a root of the slope where it
-    # changes sign there, else (several extrema) bounded scalar minimisation.
+    # The extremum of sign·f between the neighbours of a dip: the root of the slope where
+    # it changes sign there, else (several extrema) bounded scalar minimisation.
     valley = (sign * s_lo < 0) & (sign * s_hi > 0)
     w_ext = np.empty(i.size)
-    w_ext[valley] = _illinois_roots(lambda w, idx: fun_slope(w, i_kind[valley][idx])[1],
-                                    lo[valley], hi[valley], s_lo[valley], s_hi[valley],
-                                    1e-12 * grid[i[valley]])
+    w_ext[valley] = _newton_roots(lambda w, k: derivatives(w, k, 1), lo[valley], hi[valley],
+                                  s_lo[valley], s_hi[valley], i_kind[valley])
     for j in np.flatnonzero(~valley):
-        fun = _scalar(fun_slope, i_kind[j])
+        fun = _scalar(value_slope, i_kind[j])
         w_ext[j] = scipy.optimize.minimize_scalar(
             lambda w, sg=sign[j], fun=fun: sg * fun(w), method="bounded",
             bounds=(lo[j], hi[j]), options={"xatol": 1e-12 * grid[i[j]]}).x
-    f_ext = fun_slope(w_ext, i_kind)[0]
+    f_ext = value_slope(w_ext, i_kind)[0]
     pair = sign * f_ext < 0
     ok_lo, ok_hi = pair & (f_lo * f_ext < 0), pair & (f_hi * f_ext < 0)
-    roots = _newton_roots(fun_slope, *(np.concatenate(v) for v in (
-        (a[keep], lo[ok_lo], w_ext[ok_hi]), (b[keep], w_ext[ok_lo], hi[ok_hi]),
-        (fa[keep], f_lo[ok_lo], f_ext[ok_hi]), (fb[keep], f_ext[ok_lo], f_hi[ok_hi]),
-        (kind[keep], i_kind[ok_lo], i_kind[ok_hi]))))
     kinds = np.concatenate((kind[keep], i_kind[ok_lo], i_kind[ok_hi]))
-    return [np.sort(np.concatenate((a[at_a & (kind == k)], roots[(kinds == k) & ~np.isnan(roots)])))
+    roots = _newton_roots(value_slope, *(np.concatenate(v) for v in (
+        (a[keep], lo[ok_lo], w_ext[ok_hi]), (b[keep], w_ext[ok_lo], hi[ok_hi]),
+        (fa[keep], f_lo[ok_lo], f_ext[ok_hi]), (fb[keep], f_ext[ok_lo], f_hi[ok_hi]))), kinds)
+    found = (kinds[None, :] == np.arange(len(problems))[:, None]) & ~np.isnan(roots)
+    return [np.sort(np.concatenate((a[at_a & (kind == k)], roots[found[k]])))
             for k in range(len(problems))]
 
 
@@ -495,24 +500,30 @@ def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Cro
     ``|L|`` below :data:`MAGNITUDE_FLOOR` are dropped as numerically meaningless."""
     mag = np.abs(Lw)
 
-    def fun_slope(w, kind):
-        """log|L| and its slope (kind 0), sin∠L and its slope (kind 1)."""
-        value, slope = resp.with_slope(w)
+    def derivatives(w, kind, order):
+        """``(f, f')`` (order 0) or ``(f', f'')`` (order 1) of f = log|L| (kind 0) or
+        sin∠L (kind 1), from ``(log L)' = L'/L`` and ``(log L)'' = L''/L - (L'/L)²``."""
+        value, *d = resp.with_slope(w, second=order > 0)
         size = np.abs(value)
         nonzero = size > 0
         with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = slope / value
+            r1 = d[0] / value
             size_1 = np.where(nonzero, size, 1.0)
-            gain = kind == 0
-            f = np.where(gain, np.log(size), np.where(nonzero, value.imag / size_1, 0.0))
-            df = np.where(gain, ratio.real,
-                          np.where(nonzero, value.real / size_1 * ratio.imag, 0.0))
-        return f, df
+            cos, sin = value.real / size_1, value.imag / size_1
+            if order == 0:
+                gain, phase = (np.log(size), r1.real), (sin, cos * r1.imag)
+            else:
+                r2 = d[1] / value - r1 * r1
+                gain = (r1.real, r2.real)
+                phase = (cos * r1.imag, cos * r2.imag - sin * r1.imag ** 2)
+        is_gain = kind == 0
+        return tuple(np.where(is_gain, g, np.where(nonzero, p, 0.0))
+                     for g, p in zip(gain, phase, strict=True))
 
     with np.errstate(invalid="ignore", divide="ignore"):
         sines = np.where(mag > 0, Lw.imag / np.where(mag > 0, mag, 1.0), 0.0)
     meaningful = mag >= MAGNITUDE_FLOOR
-    gains, phases = _refined_roots(fun_slope, grid,
+    gains, phases = _refined_roots(derivatives, grid,
                                    [(np.log(mag), np.ones(grid.size, dtype=bool)),
                                     (sines, (Lw.real < 0) & meaningful)])
     values = resp(np.concatenate((gains, phases)))
@@ -529,82 +540,51 @@ def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Cro
     return sorted(out, key=lambda c: (c.freq_rad_s, c.kind))
 
 
-def _illinois_roots(fun, a, b, fa, fb, xtol):
-    """Roots of ``fun`` in the brackets [a_i, b_i] (``fa > 0 > fb`` or the reverse), together.
-
-    ``fun(x, idx)`` maps an array of ω in the brackets ``idx`` to an array. False
-    position with the Illinois modification (a retained end value is halved), each new
-    point kept at least ``tol = (xtol_i + 1e-12 |x|) / 2`` inside its bracket (as in
-    Brent's method), until a bracket is narrower than ``2 tol``; returns the ends with
-    the smaller ``|fun|``.
-    """
-    a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
-    side = np.zeros(a.size, dtype=int)  # which end was retained last (-1: a, 1: b)
-    todo = np.arange(a.size)
-    while todo.size:
-        ta, tb, tfa, tfb = a[todo], b[todo], fa[todo], fb[todo]
-        tol = 0.5 * (xtol[todo] + _BRENT["rtol"] * np.maximum(np.abs(ta), np.abs(tb)))
-        narrow = tb - ta <= 2 * tol
-        todo, ta, tb, tfa, tfb, tol = (v[~narrow] for v in (todo, ta, tb, tfa, tfb, tol))
-        if not todo.size:
-            break
-        x = np.clip((ta * tfb - tb * tfa) / (tfb - tfa), ta + tol, tb - tol)
-        f = fun(x, todo)
-        hit = f == 0.0
-        a[todo[hit]] = b[todo[hit]] = x[hit]
-        left = ((f > 0) == (tfa > 0)) & ~hit  # the root is in [x, b]
-        right = ~left & ~hit
-        fb[todo[left & (side[todo] == 1)]] *= 0.5
-        fa[todo[right & (side[todo] == -1)]] *= 0.5
-        a[todo[left]], fa[todo[left]] = x[left], f[left]
-        b[todo[right]], fb[todo[right]] = x[right], f[right]
-        side[todo] = np.where(left, 1, -1)
-        todo = todo[~hit]
-    return np.where(np.abs(fa) <= np.abs(fb), a, b)
-
-
 def _peaks(resp: SisoResponse, gains, grid: np.ndarray, Lw: np.ndarray) -> list[Peak]:
-    """Refined maxima over ω of ``|h(L(jω))|`` for every ``(h, dh)`` of ``gains``.
+    """Refined maxima over ω of ``|h(L(jω))|`` for every ``(h, dh, d2h)`` of ``gains``.
 
-    ``dh`` is the derivative of ``h`` in L. Each is started from the grid's local
-    maxima within :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with
-    neighbours ``lo < ω_i < hi`` is refined on the exact slope
-    ``d|h|/dω = Re(conj(h) h'(L) dL/dω)/|h|`` (to 1e-10 relative in ω; all such
-    brackets together, by :func:`_illinois_roots`) when the slope changes sign over
-    ``[lo, hi]``, else by bounded scalar maximisation.
+    ``dh`` and ``d2h`` are the first and second derivatives of ``h`` in L. Each is
+    started from the grid's local maxima within :data:`_PEAK_CANDIDATE_RATIO` of the
+    maximum: a grid maximum with neighbours ``lo < ω_i < hi`` is refined at the root
+    of the exact slope ``d log|h|/dω = Re(h'(L) L'/h)`` (all such brackets together, by
+    :func:`_newton_roots` with ``Re((h'' L'² + h' L'')/h - (h' L'/h)²)`` as its
+    derivative) when the slope changes sign over ``[lo, hi]``, else by bounded scalar
+    maximisation (to 1e-10 relative in ω).
     """
-    w_max = np.array([grid[np.argmax(np.abs(h(Lw)))] for h, _ in gains])
-    best = [Peak(float(abs(h(v))), float(w)) for (h, _), w, v in zip(gains, w_max, resp(w_max),
-                                                                      strict=True)]
-    cand = []  # (gain index, grid index)
-    for k, (h, _) in enumerate(gains):
+    w_max = np.array([grid[np.argmax(np.abs(h(Lw)))] for h, _, _ in gains])
+    best = [Peak(float(abs(g[0](v))), float(w)) for g, w, v in zip(gains, w_max, resp(w_max),
+                                                                    strict=True)]
+    which, at = [], []  # gain index and grid index of each candidate
+    for k, (h, _, _) in enumerate(gains):
         values = np.abs(h(Lw))
         padded = np.concatenate(([-np.inf], values, [-np.inf]))
         local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
-        cand += [(k, i) for i in local[values[local] >= _PEAK_CANDIDATE_RATIO * best[k].value]]
-    which = np.array([k for k, _ in cand], dtype=int)
-    at = np.array([i for _, i in cand], dtype=int)
+        local = local[values[local] >= _PEAK_CANDIDATE_RATIO * best[k].value]
+        which.append(np.full(local.size, k))
+        at.append(local)
+    which, at = np.concatenate(which), np.concatenate(at)
     lo, hi = grid[np.maximum(at - 1, 0)], grid[np.minimum(at + 1, grid.size - 1)]
 
-    def slope(w, which):
-        value, d_value = resp.with_slope(w)
-        out = np.empty(w.size)
-        for k, (h, dh) in enumerate(gains):
+    def log_slope(w, which):
+        """``(d log|h|/dω, d² log|h|/dω²)`` for the gains ``which``."""
+        value, d1, d2 = resp.with_slope(w, second=True)
+        q1, q2 = np.empty(w.size, dtype=complex), np.empty(w.size, dtype=complex)
+        for k, (h, dh, d2h) in enumerate(gains):
             sel = which == k
-            hv = h(value[sel])
-            out[sel] = (np.conj(hv) * dh(value[sel]) * d_value[sel]).real / np.abs(hv)
-        return out
+            v, v1, v2 = value[sel], d1[sel], d2[sel]
+            hv = h(v)
+            q1[sel] = dh(v) * v1 / hv
+            q2[sel] = (d2h(v) * v1 ** 2 + dh(v) * v2) / hv - q1[sel] ** 2
+        return q1.real, q2.real
 
-    ends = slope(np.concatenate((lo, hi)), np.concatenate((which, which)))
-    s_lo, s_hi = np.split(ends, 2)
+    s_lo, s_hi = np.split(log_slope(np.concatenate((lo, hi)), np.concatenate((which, which)))[0],
+                          2)
     brk = (lo < hi) & (s_lo > 0) & (s_hi < 0)
     w_peak = np.empty(at.size)
-    w_peak[brk] = _illinois_roots(lambda w, idx: slope(w, which[brk][idx]), lo[brk], hi[brk],
-                                  s_lo[brk], s_hi[brk], 1e-10 * grid[at[brk]])
+    w_peak[brk] = _newton_roots(log_slope, lo[brk], hi[brk], s_lo[brk], s_hi[brk], which[brk])
     values = np.empty(at.size)
-    if brk.any():
-        exact = resp(w_peak[brk])
-        values[brk] = [abs(gains[k][0](v)) for k, v in zip(which[brk], exact, strict=True)]
+    values[brk] = [abs(gains[k][0](v)) for k, v in zip(which[brk], resp(w_peak[brk]),
+                                                        strict=True)]
     for j in np.flatnonzero(~brk):
         h = gains[which[j]][0]
         res = scipy.optimize.minimize_scalar(lambda w, h=h: -abs(h(resp.at(w))),
@@ -680,10 +660,14 @@ def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
     def sensitivity_slope(v):
         return -1 / (1 + v) ** 2
 
-    disk_peak, ms, mt = _peaks(resp, [(lambda v: 1 / (1 + v) + shift, sensitivity_slope),
-                                      (lambda v: 1 / (1 + v), sensitivity_slope),
-                                      (lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2)],
-                               grid, Lw)
+    def sensitivity_curvature(v):
+        return 2 / (1 + v) ** 3
+
+    disk_peak, ms, mt = _peaks(
+        resp, [(lambda v: 1 / (1 + v) + shift, sensitivity_slope, sensitivity_curvature),
+               (lambda v: 1 / (1 + v), sensitivity_slope, sensitivity_curvature),
+               (lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2, lambda v: -2 / (1 + v) ** 3)],
+        grid, Lw)
     disk = DiskMargin.from_alpha(1 / disk_peak.value if stable else 0.0, skew,
                                  disk_peak.freq_rad_s)
     return LoopMargins(
