@@ -417,184 +417,217 @@ def _newton_roots(fun_slope, a, b, fa, fb, kind) -> np.ndarray:
     return roots
 
 
-def _refined_roots(derivatives, grid: np.ndarray, problems) -> list[np.ndarray]:
-    """Refined roots of each function of ``problems``, all refined together.
+def _sign_changes(grid: np.ndarray, values: np.ndarray, candidates: np.ndarray):
+    """Grid brackets of roots and tangency dips of one function sampled on ``grid``.
 
-    ``problems`` lists ``(values, candidates)`` per function label 0, 1, ...:
-    ``values`` is the function on ``grid`` from the unrefined scan;
-    ``derivatives(w, kind, order)`` maps arrays of ω and labels to the exact arrays
-    ``(f, df/dω)`` (order 0) or ``(df/dω, d²f/dω²)`` (order 1). Each grid interval
-    where ``values`` changes sign and one end is a ``candidates`` point gives one root,
-    refined by :func:`_newton_roots`; a sign change with an end value below 1e-8
-    (rounding size for the scan) is first confirmed by exact end values. A
-    ``candidates`` grid point where ``|values|`` has a local minimum below
-    :data:`_TANGENCY_BAND` without a sign change is checked for a pair of roots
-    between its neighbours (a near-tangency narrower than the grid step): ``f`` is
-    extremised there (Newton on its slope when the slope changes sign between the
-    neighbours, else bounded scalar minimisation to 1e-12 relative) and, if it changes
-    sign, both roots are refined with the others. Returns the sorted roots (rad/s)
-    per label.
+    Returns ``(i, dips)``: the grid intervals ``[i, i + 1]`` where ``values``
+    changes sign and one end is a ``candidates`` point, and the ``candidates`` grid
+    points where ``|values|`` has a local minimum below :data:`_TANGENCY_BAND`
+    without a sign change on either side (a pair of roots may hide between its
+    neighbours, a near-tangency narrower than the grid step).
     """
-    a, b, fa, fb, kind, dips, dip_kind, dip_sign = ([] for _ in range(8))
-    for k, (values, candidates) in enumerate(problems):
-        positive = values > 0
-        flips = positive[:-1] != positive[1:]
-        idx = np.flatnonzero(flips & (candidates[:-1] | candidates[1:]))
-        a.append(grid[idx])
-        b.append(grid[idx + 1])
-        fa.append(values[idx])
-        fb.append(values[idx + 1])
-        kind.append(np.full(idx.size, k))
-        mag = np.abs(values)
-        dip = np.zeros(grid.size, dtype=bool)
-        dip[1:-1] = ((mag[1:-1] <= mag[:-2]) & (mag[1:-1] <= mag[2:]) & ~flips[:-1]
-                     & ~flips[1:] & (mag[1:-1] < _TANGENCY_BAND))
-        i = np.flatnonzero(dip & candidates)
-        dips.append(i)
-        dip_kind.append(np.full(i.size, k))
-        dip_sign.append(np.where(positive[i], 1.0, -1.0))
-    a, b, fa, fb, kind, i, i_kind, sign = map(np.concatenate,
-                                              (a, b, fa, fb, kind, dips, dip_kind, dip_sign))
+    positive = values > 0
+    flips = positive[:-1] != positive[1:]
+    mag = np.abs(values)
+    dip = np.zeros(grid.size, dtype=bool)
+    dip[1:-1] = ((mag[1:-1] <= mag[:-2]) & (mag[1:-1] <= mag[2:]) & ~flips[:-1] & ~flips[1:]
+                 & (mag[1:-1] < _TANGENCY_BAND))
+    return (np.flatnonzero(flips & (candidates[:-1] | candidates[1:])),
+            np.flatnonzero(dip & candidates))
 
-    def value_slope(w, k):
-        return derivatives(w, k, 0)
 
-    # Exact values where the scan is at rounding level, and at the neighbours of the dips.
+class _LoopFunctions:
+    """The functions of ω whose roots :func:`loop_margins` refines, by integer label.
+
+    Label 0: ``log|L|`` (gain crossings); 1: ``sin∠L`` (phase crossings); 2 and 3:
+    the slopes of those (extrema of tangency dips); ``4 + k``: the slope of
+    ``log|h_k(L)|`` for the k-th ``(h, dh, d2h)`` of ``gains`` (peaks). Calling with
+    arrays of ω and labels gives the exact values and their ω-derivatives from one
+    batched :meth:`design.freqresp.SisoResponse.with_slope`, using
+    ``(log L)' = L'/L`` and ``(log L)'' = L''/L - (L'/L)²``.
+    """
+
+    def __init__(self, resp: SisoResponse, gains):
+        self.resp = resp
+        self.gains = gains
+
+    def __call__(self, w: np.ndarray, label: np.ndarray):
+        """``(f, df/dω)`` of function ``label[i]`` at ``w[i]``."""
+        return self.evaluate(w, label)[:2]
+
+    def evaluate(self, w: np.ndarray, label: np.ndarray):
+        """``(f, df/dω, L)`` of function ``label[i]`` at ``w[i]``, with the exact ``L(jω)``."""
+        value, d1, d2 = self.resp.with_slope(w, second=True)
+        f, df = np.empty(w.size), np.empty(w.size)
+        for lab in np.unique(label):
+            sel = label == lab
+            f[sel], df[sel] = self._one(int(lab), value[sel], d1[sel], d2[sel])
+        return f, df, value
+
+    def _one(self, label: int, v, v1, v2):
+        if label >= 4:
+            h, dh, d2h = self.gains[label - 4]
+            hv = h(v)
+            q1 = dh(v) * v1 / hv
+            return q1.real, ((d2h(v) * v1 ** 2 + dh(v) * v2) / hv - q1 ** 2).real
+        size = np.abs(v)
+        nonzero = size > 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r1 = v1 / v
+            r2 = v2 / v - r1 * r1
+            if label in (0, 2):
+                return (np.log(size), r1.real) if label == 0 else (r1.real, r2.real)
+            size_1 = np.where(nonzero, size, 1.0)
+            cos, sin = v.real / size_1, v.imag / size_1
+            pair = ((sin, cos * r1.imag) if label == 1
+                    else (cos * r1.imag, cos * r2.imag - sin * r1.imag ** 2))
+        return tuple(np.where(nonzero, p, 0.0) for p in pair)
+
+    def value(self, label: int, v: np.ndarray) -> np.ndarray:
+        """Function 0 (``log|L|``) or 1 (``sin∠L``) from exact values ``v`` of L."""
+        with np.errstate(divide="ignore"):
+            return self._one(label, v, np.zeros_like(v), np.zeros_like(v))[0]
+
+
+def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
+    """Every crossing and the peak of each of ``gains``, all refined together.
+
+    Crossings (:func:`_sign_changes` of ``log|L|`` and of ``sin∠L`` where ``Re L < 0``
+    and ``|L| >= MAGNITUDE_FLOOR`` on the scan ``Lw``) are refined by
+    :func:`_newton_roots` on the exact response; a sign change with an end value
+    below 1e-8 (rounding size for the scan) is first confirmed by exact end values.
+    A tangency dip is extremised (Newton on the slope of its function where that
+    changes sign between the dip's neighbours, else bounded scalar minimisation to
+    1e-12 relative) and, if the function changes sign there, both roots are refined.
+    The peak of ``|h(L(jω))|`` for each ``(h, dh, d2h)`` of ``gains`` (``dh``, ``d2h``
+    the derivatives of ``h`` in L) starts from the grid's local maxima within
+    :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with neighbours
+    ``lo < ω_i < hi`` is refined at the root of the exact slope of ``log|h|`` when it
+    changes sign over ``[lo, hi]``, else by bounded scalar maximisation (to 1e-10
+    relative in ω). The roots of crossings, dips and peaks share every batched
+    evaluation (:class:`_LoopFunctions`).
+
+    Returns ``(crossings, peaks)``: the gain and phase crossings as
+    ``(kind, ω, L(jω))`` and one :class:`Peak` per gain.
+    """
+    fun = _LoopFunctions(resp, gains)
+    mag = np.abs(Lw)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sines = np.where(mag > 0, Lw.imag / np.where(mag > 0, mag, 1.0), 0.0)
+        problems = [(np.log(mag), np.ones(grid.size, dtype=bool)),
+                    (sines, (Lw.real < 0) & (mag >= MAGNITUDE_FLOOR))]
+    brackets, dips = zip(*(_sign_changes(grid, v, c) for v, c in problems), strict=True)
+    kind = np.concatenate([np.full(i.size, k) for k, i in enumerate(brackets)])
+    fa = np.concatenate([problems[k][0][i] for k, i in enumerate(brackets)])
+    fb = np.concatenate([problems[k][0][i + 1] for k, i in enumerate(brackets)])
+    a, b = grid[np.concatenate(brackets)], grid[np.concatenate(brackets) + 1]
+    d_kind = np.concatenate([np.full(d.size, k) for k, d in enumerate(dips)])
+    sign = np.concatenate([np.where(problems[k][0][d] > 0, 1.0, -1.0) for k, d in enumerate(dips)])
+    dips = np.concatenate(dips)
+    d_lo, d_hi = grid[dips - 1], grid[dips + 1]
+    # Peak candidates: local maxima near the grid maximum (filtered on the exact maximum).
+    h_grid = [np.abs(h(Lw)) for h, _, _ in gains]
+    w_max = np.array([grid[np.argmax(v)] for v in h_grid])
+    which, at = [], []
+    for k, values in enumerate(h_grid):
+        padded = np.concatenate(([-np.inf], values, [-np.inf]))
+        local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
+        local = local[values[local] >= _PEAK_CANDIDATE_RATIO * 0.999 * values.max()]  # superset
+        which.append(np.full(local.size, k))
+        at.append(local)
+    which, at = np.concatenate(which), np.concatenate(at)
+    p_lo, p_hi = grid[np.maximum(at - 1, 0)], grid[np.minimum(at + 1, grid.size - 1)]
+
+    # One exact evaluation: noisy bracket ends, dip neighbours, peak neighbours, maxima.
     noisy = np.flatnonzero(np.minimum(np.abs(fa), np.abs(fb)) < _SCAN_NOISE)
-    lo, hi = grid[i - 1], grid[i + 1]
-    f_all, s_all = value_slope(np.concatenate((a[noisy], b[noisy], lo, hi)),
-                               np.concatenate((kind[noisy], kind[noisy], i_kind, i_kind)))
-    f_noisy, f_dips = np.split(f_all, [2 * noisy.size])
+    w1 = np.concatenate((a[noisy], b[noisy], d_lo, d_hi, p_lo, p_hi, w_max))
+    l1 = np.concatenate((kind[noisy], kind[noisy], d_kind, d_kind, which + 4, which + 4,
+                         np.zeros(w_max.size, dtype=int)))
+    f1, s1, L1 = fun.evaluate(w1, l1)
+    ends = np.cumsum([2 * noisy.size, 2 * dips.size, 2 * at.size])
+    f_noisy, f_dip, s_peak, _ = np.split(f1, ends)
+    s_dip = np.split(s1, ends)[1]
     fa[noisy], fb[noisy] = np.split(f_noisy, 2)
-    f_lo, f_hi = np.split(f_dips, 2)
-    s_lo, s_hi = np.split(s_all[2 * noisy.size:], 2)
+    (f_lo, f_hi), (s_lo, s_hi) = np.split(f_dip, 2), np.split(s_dip, 2)
+    ps_lo, ps_hi = np.split(s_peak, 2)
+    best = [Peak(float(abs(g[0](v))), float(w))
+            for g, w, v in zip(gains, w_max, L1[ends[-1]:], strict=True)]
+    cand = np.array([abs(h_grid[k][i]) >= _PEAK_CANDIDATE_RATIO * best[k].value
+                     for k, i in zip(which, at, strict=True)], dtype=bool)
     at_a = np.zeros(a.size, dtype=bool)
     at_a[noisy] = fa[noisy] == 0.0
     keep = np.ones(a.size, dtype=bool)
     keep[noisy] = ~((fa[noisy] * fb[noisy] > 0) | at_a[noisy])
-    # The extremum of sign·f between the neighbours of a dip: the root of the slope where
-    # it changes sign there, else (several extrema) bounded scalar minimisation.
     valley = (sign * s_lo < 0) & (sign * s_hi > 0)
-    w_ext = np.empty(i.size)
-    w_ext[valley] = _newton_roots(lambda w, k: derivatives(w, k, 1), lo[valley], hi[valley],
-                                  s_lo[valley], s_hi[valley], i_kind[valley])
+    brk = cand & (p_lo < p_hi) & (ps_lo > 0) & (ps_hi < 0)
+
+    # One batched Newton iteration over crossings, dip extrema and peaks.
+    n_cross, n_valley = int(keep.sum()), int(valley.sum())
+    roots = _newton_roots(fun, *(np.concatenate(v) for v in (
+        (a[keep], d_lo[valley], p_lo[brk]), (b[keep], d_hi[valley], p_hi[brk]),
+        (fa[keep], s_lo[valley], ps_lo[brk]), (fb[keep], s_hi[valley], ps_hi[brk]),
+        (kind[keep], d_kind[valley] + 2, which[brk] + 4))))
+    w_cross, w_valley, w_brk = np.split(roots, [n_cross, n_cross + n_valley])
+    k_cross = kind[keep]
+    w_ext = np.empty(dips.size)
+    w_ext[valley] = w_valley
     for j in np.flatnonzero(~valley):
-        fun = _scalar(value_slope, i_kind[j])
+        f = _scalar(fun, d_kind[j])
         w_ext[j] = scipy.optimize.minimize_scalar(
-            lambda w, sg=sign[j], fun=fun: sg * fun(w), method="bounded",
-            bounds=(lo[j], hi[j]), options={"xatol": 1e-12 * grid[i[j]]}).x
-    f_ext = value_slope(w_ext, i_kind)[0]
+            lambda w, sg=sign[j], f=f: sg * f(w), method="bounded", bounds=(d_lo[j], d_hi[j]),
+            options={"xatol": 1e-12 * grid[dips[j]]}).x
+    w_peak = np.full(at.size, np.nan)
+    w_peak[brk] = w_brk
+    peak_values = np.full(at.size, -np.inf)
+    for j in np.flatnonzero(cand & ~brk):
+        h = gains[which[j]][0]
+        res = scipy.optimize.minimize_scalar(lambda w, h=h: -abs(h(resp.at(w))),
+                                             bounds=(p_lo[j], p_hi[j]), method="bounded",
+                                             options={"xatol": 1e-10 * grid[at[j]]})
+        w_peak[j], peak_values[j] = float(res.x), float(-res.fun)
+
+    # One exact evaluation at the roots, the dip extrema and the refined peaks.
+    found = ~np.isnan(w_cross)
+    w_cross, k_cross = np.concatenate((w_cross[found], a[at_a])), np.concatenate(
+        (k_cross[found], kind[at_a]))
+    L_all = resp(np.concatenate((w_cross, w_ext, w_peak[brk])))
+    L_cross, L_ext, L_peak = np.split(L_all, [w_cross.size, w_cross.size + dips.size])
+    peak_values[brk] = [abs(gains[k][0](v)) for k, v in zip(which[brk], L_peak, strict=True)]
+    for k, w, peak in zip(which, w_peak, peak_values, strict=True):
+        if peak > best[k].value:
+            best[k] = Peak(float(peak), float(w))
+    f_ext = np.array([fun.value(k, np.array([v]))[0] for k, v in zip(d_kind, L_ext,
+                                                                     strict=True)])
     pair = sign * f_ext < 0
     ok_lo, ok_hi = pair & (f_lo * f_ext < 0), pair & (f_hi * f_ext < 0)
-    kinds = np.concatenate((kind[keep], i_kind[ok_lo], i_kind[ok_hi]))
-    roots = _newton_roots(value_slope, *(np.concatenate(v) for v in (
-        (a[keep], lo[ok_lo], w_ext[ok_hi]), (b[keep], w_ext[ok_lo], hi[ok_hi]),
-        (fa[keep], f_lo[ok_lo], f_ext[ok_hi]), (fb[keep], f_ext[ok_lo], f_hi[ok_hi]))), kinds)
-    found = (kinds[None, :] == np.arange(len(problems))[:, None]) & ~np.isnan(roots)
-    return [np.sort(np.concatenate((a[at_a & (kind == k)], roots[found[k]])))
-            for k in range(len(problems))]
+    if ok_lo.any() or ok_hi.any():  # hidden pairs of roots beside the dip extrema
+        k_pair = np.concatenate((d_kind[ok_lo], d_kind[ok_hi]))
+        w_pair = _newton_roots(fun, *(np.concatenate(v) for v in (
+            (d_lo[ok_lo], w_ext[ok_hi]), (w_ext[ok_lo], d_hi[ok_hi]),
+            (f_lo[ok_lo], f_ext[ok_hi]), (f_ext[ok_lo], f_hi[ok_hi]))), k_pair)
+        found = ~np.isnan(w_pair)
+        w_cross = np.concatenate((w_cross, w_pair[found]))
+        k_cross = np.concatenate((k_cross, k_pair[found]))
+        L_cross = np.concatenate((L_cross, resp(w_pair[found])))
+    crossings = [("gain" if k == 0 else "phase", w, v)
+                 for k, w, v in zip(k_cross, w_cross, L_cross, strict=True)]
+    return crossings, best
 
 
-def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Crossing]:
-    """Gain and phase crossings refined on the exact response; phase crossings with
-    ``|L|`` below :data:`MAGNITUDE_FLOOR` are dropped as numerically meaningless."""
-    mag = np.abs(Lw)
-
-    def derivatives(w, kind, order):
-        """``(f, f')`` (order 0) or ``(f', f'')`` (order 1) of f = log|L| (kind 0) or
-        sin∠L (kind 1), from ``(log L)' = L'/L`` and ``(log L)'' = L''/L - (L'/L)²``."""
-        value, *d = resp.with_slope(w, second=order > 0)
-        size = np.abs(value)
-        nonzero = size > 0
-        with np.errstate(invalid="ignore", divide="ignore"):
-            r1 = d[0] / value
-            size_1 = np.where(nonzero, size, 1.0)
-            cos, sin = value.real / size_1, value.imag / size_1
-            if order == 0:
-                gain, phase = (np.log(size), r1.real), (sin, cos * r1.imag)
-            else:
-                r2 = d[1] / value - r1 * r1
-                gain = (r1.real, r2.real)
-                phase = (cos * r1.imag, cos * r2.imag - sin * r1.imag ** 2)
-        is_gain = kind == 0
-        return tuple(np.where(is_gain, g, np.where(nonzero, p, 0.0))
-                     for g, p in zip(gain, phase, strict=True))
-
-    with np.errstate(invalid="ignore", divide="ignore"):
-        sines = np.where(mag > 0, Lw.imag / np.where(mag > 0, mag, 1.0), 0.0)
-    meaningful = mag >= MAGNITUDE_FLOOR
-    gains, phases = _refined_roots(derivatives, grid,
-                                   [(np.log(mag), np.ones(grid.size, dtype=bool)),
-                                    (sines, (Lw.real < 0) & meaningful)])
-    values = resp(np.concatenate((gains, phases)))
-    out = [_crossing("gain", w, v) for w, v in zip(gains, values[:gains.size], strict=True)]
-    for w, value in zip(phases, values[gains.size:], strict=True):
-        if (value.real < 0 and abs(value.imag) <= 1e-6 * abs(value)  # not a jω pole or 0°
-                and abs(value) >= MAGNITUDE_FLOOR):
-            out.append(_crossing("phase", w, value))
+def _crossings(resp: SisoResponse, refined) -> list[Crossing]:
+    """:class:`Crossing` objects from the refined ``(kind, ω, L)``, by frequency; phase
+    crossings with ``|L|`` below :data:`MAGNITUDE_FLOOR` are dropped as meaningless."""
+    out = []
+    for kind, w, value in refined:
+        if kind == "gain" or (value.real < 0 and abs(value.imag) <= 1e-6 * abs(value)
+                              and abs(value) >= MAGNITUDE_FLOOR):  # not a jω pole or 0°
+            out.append(_crossing(kind, w, value))
     # The Nyquist curve also meets the real axis at ω = 0 (no pole there) and ω = ∞.
     if not resp.pole_at_origin and (static := resp.at(0.0).real) < 0:
         out.append(_crossing("phase", 0.0, static))
     if resp.feedthrough < 0 and abs(resp.feedthrough) >= MAGNITUDE_FLOOR:
         out.append(_crossing("phase", math.inf, resp.feedthrough))
     return sorted(out, key=lambda c: (c.freq_rad_s, c.kind))
-
-
-def _peaks(resp: SisoResponse, gains, grid: np.ndarray, Lw: np.ndarray) -> list[Peak]:
-    """Refined maxima over ω of ``|h(L(jω))|`` for every ``(h, dh, d2h)`` of ``gains``.
-
-    ``dh`` and ``d2h`` are the first and second derivatives of ``h`` in L. Each is
-    started from the grid's local maxima within :data:`_PEAK_CANDIDATE_RATIO` of the
-    maximum: a grid maximum with neighbours ``lo < ω_i < hi`` is refined at the root
-    of the exact slope ``d log|h|/dω = Re(h'(L) L'/h)`` (all such brackets together, by
-    :func:`_newton_roots` with ``Re((h'' L'² + h' L'')/h - (h' L'/h)²)`` as its
-    derivative) when the slope changes sign over ``[lo, hi]``, else by bounded scalar
-    maximisation (to 1e-10 relative in ω).
-    """
-    w_max = np.array([grid[np.argmax(np.abs(h(Lw)))] for h, _, _ in gains])
-    best = [Peak(float(abs(g[0](v))), float(w)) for g, w, v in zip(gains, w_max, resp(w_max),
-                                                                    strict=True)]
-    which, at = [], []  # gain index and grid index of each candidate
-    for k, (h, _, _) in enumerate(gains):
-        values = np.abs(h(Lw))
-        padded = np.concatenate(([-np.inf], values, [-np.inf]))
-        local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
-        local = local[values[local] >= _PEAK_CANDIDATE_RATIO * best[k].value]
-        which.append(np.full(local.size, k))
-        at.append(local)
-    which, at = np.concatenate(which), np.concatenate(at)
-    lo, hi = grid[np.maximum(at - 1, 0)], grid[np.minimum(at + 1, grid.size - 1)]
-
-    def log_slope(w, which):
-        """``(d log|h|/dω, d² log|h|/dω²)`` for the gains ``which``."""
-        value, d1, d2 = resp.with_slope(w, second=True)
-        q1, q2 = np.empty(w.size, dtype=complex), np.empty(w.size, dtype=complex)
-        for k, (h, dh, d2h) in enumerate(gains):
-            sel = which == k
-            v, v1, v2 = value[sel], d1[sel], d2[sel]
-            hv = h(v)
-            q1[sel] = dh(v) * v1 / hv
-            q2[sel] = (d2h(v) * v1 ** 2 + dh(v) * v2) / hv - q1[sel] ** 2
-        return q1.real, q2.real
-
-    s_lo, s_hi = np.split(log_slope(np.concatenate((lo, hi)), np.concatenate((which, which)))[0],
-                          2)
-    brk = (lo < hi) & (s_lo > 0) & (s_hi < 0)
-    w_peak = np.empty(at.size)
-    w_peak[brk] = _newton_roots(log_slope, lo[brk], hi[brk], s_lo[brk], s_hi[brk], which[brk])
-    values = np.empty(at.size)
-    values[brk] = [abs(gains[k][0](v)) for k, v in zip(which[brk], resp(w_peak[brk]),
-                                                        strict=True)]
-    for j in np.flatnonzero(~brk):
-        h = gains[which[j]][0]
-        res = scipy.optimize.minimize_scalar(lambda w, h=h: -abs(h(resp.at(w))),
-                                             bounds=(lo[j], hi[j]), method="bounded",
-                                             options={"xatol": 1e-10 * grid[at[j]]})
-        w_peak[j], values[j] = float(res.x), float(-res.fun)
-    for k, w, peak in zip(which, w_peak, values, strict=True):
-        if peak > best[k].value:
-            best[k] = Peak(float(peak), float(w))
-    return best
 
 
 def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
@@ -663,16 +696,16 @@ def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
     def sensitivity_curvature(v):
         return 2 / (1 + v) ** 3
 
-    disk_peak, ms, mt = _peaks(
-        resp, [(lambda v: 1 / (1 + v) + shift, sensitivity_slope, sensitivity_curvature),
-               (lambda v: 1 / (1 + v), sensitivity_slope, sensitivity_curvature),
-               (lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2, lambda v: -2 / (1 + v) ** 3)],
-        grid, Lw)
+    refined, (disk_peak, ms, mt) = _refine(
+        resp, grid, Lw,
+        [(lambda v: 1 / (1 + v) + shift, sensitivity_slope, sensitivity_curvature),
+         (lambda v: 1 / (1 + v), sensitivity_slope, sensitivity_curvature),
+         (lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2, lambda v: -2 / (1 + v) ** 3)])
     disk = DiskMargin.from_alpha(1 / disk_peak.value if stable else 0.0, skew,
                                  disk_peak.freq_rad_s)
     return LoopMargins(
         stable=bool(stable), closed_loop_abscissa=abscissa,
-        crossings=tuple(_crossings(resp, grid, Lw)), ms=ms, mt=mt, disk=disk,
+        crossings=tuple(_crossings(resp, refined)), ms=ms, mt=mt, disk=disk,
         n_grid=int(grid.size))
 
 
