@@ -167,6 +167,7 @@ class SisoResponse:
         self._T = T
         self._to_x = _TRMM(1.0, Y, Z * scale[:, None], side=1, diag=1)[:, order]  # x = S Z Y w
         self._to_w = _TRSM(1.0, Y, Z.conj().T / scale[None, :], diag=1)[order]
+        self._to_x_norm = float(np.max(np.sum(np.abs(self._to_x), axis=1)))
         self._A = A
         self._bx = B[:, 0].astype(complex)
         self._cx = C[0].astype(complex)
@@ -268,8 +269,13 @@ class SisoResponse:
                     dw = self._block_solve(rhs, s)
                 if step == _REFINEMENT_MAX - 1:
                     break
+                # Converged when max|to_x dw| <= _REFINED max|x|; the bound
+                # max|to_x dw| <= ||to_x||_inf max|dw| usually settles it without the product.
+                x_max = _REFINED * np.max(np.abs(x), axis=0)
+                if np.all(self._to_x_norm * np.max(np.abs(dw), axis=0) <= x_max):
+                    break
                 dx = self._to_x @ dw
-                if np.all(np.max(np.abs(dx), axis=0) <= _REFINED * np.max(np.abs(x), axis=0)):
+                if np.all(np.max(np.abs(dx), axis=0) <= x_max):
                     break
                 x = x + dx
         return x, dw, d_values

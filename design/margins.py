@@ -45,6 +45,9 @@ MAGNITUDE_FLOOR = 1e-12
 #: Newton refinement of crossings: relative step at convergence, and the step budget.
 _NEWTON_RTOL = 1e-13
 _NEWTON_MAX = 12
+#: Newton refinement of crossings: converged when the predicted relative error of the
+#: next point (quadratic convergence, from the curvature) is below this.
+_NEWTON_PREDICTED = 1e-16
 #: Grid values below this are at the rounding level of the unrefined scan.
 _SCAN_NOISE = 1e-8
 
@@ -378,17 +381,21 @@ def _scalar(fun_slope, kind: int):
     return lambda w: float(fun_slope(np.array([w]), np.array([kind]))[0][0])
 
 
-def _newton_roots(fun_slope, a, b, fa, fb, kind) -> np.ndarray:
-    """Roots of ``fun`` in the brackets [a_i, b_i] (``fa``, ``fb`` its values, opposite signs).
+def _newton_roots(fun, a, b, fa, fb, kind) -> np.ndarray:
+    """Roots of ``f`` in the brackets [a_i, b_i] (``fa``, ``fb`` its values, opposite signs).
 
-    ``fun_slope(w, kind)`` maps arrays of ω and of function labels to the arrays
-    ``(value, slope)``; all brackets (label ``kind[i]``) are refined together, each by
-    Newton steps on the exact values, kept inside its shrinking bracket (bisection
-    when a step leaves it), from the secant point of the bracket. A bracket has
-    converged when its step is below 1e-13 relative (quadratic convergence: the error
-    is far below it). Brackets not converged after :data:`_NEWTON_MAX` steps fall
-    back to Brent's method on exact end values, and give no root (NaN) when those do
-    not change sign (a grid sign change of rounding size). Returns one entry per bracket.
+    ``fun(w, kind)`` maps arrays of ω and of function labels to the arrays ``(f,
+    df/dω, d²f/dω²)`` (the last NaN where unknown); all brackets (label ``kind[i]``)
+    are refined together, each by Newton steps on the exact values, kept inside its
+    shrinking bracket (bisection when a step leaves it), from the secant point of the
+    bracket. A bracket has converged when its step is below 1e-13 relative
+    (quadratic convergence: the error is far below it), or, where ``d²f`` is known and
+    the step is below 1e-7 relative (the quadratic regime), when the Newton error
+    estimate ``|d²f / (2 df)| step²`` of the new point is below
+    :data:`_NEWTON_PREDICTED` relative. Brackets not converged after
+    :data:`_NEWTON_MAX` steps fall back to Brent's method on exact end values, and
+    give no root (NaN) when those do not change sign (a grid sign change of rounding
+    size). Returns one entry per bracket.
     """
     a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
     x = a - fa * (b - a) / (fb - fa)
@@ -397,22 +404,26 @@ def _newton_roots(fun_slope, a, b, fa, fb, kind) -> np.ndarray:
     for _ in range(_NEWTON_MAX):
         if not todo.size:
             break
-        f, df = fun_slope(x[todo], kind[todo])
+        xt = x[todo]
+        f, df, d2f = fun(xt, kind[todo])
         zero = f == 0.0
-        roots[todo[zero]] = x[todo[zero]]
+        roots[todo[zero]] = xt[zero]
         low = (f > 0) == (fa[todo] > 0)
-        a[todo[low]], fa[todo[low]] = x[todo[low]], f[low]
-        b[todo[~low]], fb[todo[~low]] = x[todo[~low]], f[~low]
+        a[todo[low]], fa[todo[low]] = xt[low], f[low]
+        b[todo[~low]], fb[todo[~low]] = xt[~low], f[~low]
         with np.errstate(divide="ignore", invalid="ignore"):
             step = np.where((df != 0) & np.isfinite(df), f / df, np.inf)
-        new = x[todo] - step
-        done = (np.abs(step) <= _NEWTON_RTOL * np.abs(x[todo])) & ~zero
+            predicted = np.abs(0.5 * d2f / df) * step ** 2
+        new = xt - step
+        done = ((np.abs(step) <= _NEWTON_RTOL * np.abs(xt))
+                | ((np.abs(step) <= 1e-7 * np.abs(xt))
+                   & (predicted <= _NEWTON_PREDICTED * np.abs(xt)))) & ~zero
         roots[todo[done]] = new[done]
         inside = (a[todo] < new) & (new < b[todo])
         x[todo] = np.where(inside, new, 0.5 * (a[todo] + b[todo]))
         todo = todo[~(zero | done)]
     for i in todo:
-        r = _bracketed_root(_scalar(fun_slope, kind[i]), a[i], b[i])
+        r = _bracketed_root(_scalar(fun, kind[i]), a[i], b[i])
         roots[i] = np.nan if r is None else r
     return roots
 
@@ -452,19 +463,23 @@ class _LoopFunctions:
         self.gains = gains
 
     def __call__(self, w: np.ndarray, label: np.ndarray):
-        """``(f, df/dω)`` of function ``label[i]`` at ``w[i]``."""
-        return self.evaluate(w, label)[:2]
+        """``(f, df/dω, d²f/dω²)`` of function ``label[i]`` at ``w[i]`` (the last NaN
+        for labels 2 and up)."""
+        return self.evaluate(w, label)[:3]
 
     def evaluate(self, w: np.ndarray, label: np.ndarray):
-        """``(f, df/dω, L)`` of function ``label[i]`` at ``w[i]``, with the exact ``L(jω)``."""
+        """``(f, df/dω, d²f/dω², L)``, as :meth:`__call__`, with the exact ``L(jω)``."""
         value, d1, d2 = self.resp.with_slope(w, second=True)
-        f, df = np.empty(w.size), np.empty(w.size)
+        f, df, d2f = np.empty(w.size), np.empty(w.size), np.full(w.size, np.nan)
         for lab in np.unique(label):
             sel = label == lab
             f[sel], df[sel] = self._one(int(lab), value[sel], d1[sel], d2[sel])
-        return f, df, value
+            if lab < 2:
+                d2f[sel] = self._one(int(lab) + 2, value[sel], d1[sel], d2[sel])[1]
+        return f, df, d2f, value
 
     def _one(self, label: int, v, v1, v2):
+        """``(f, df/dω)`` of function ``label`` from ``L``, ``L'`` and ``L''``."""
         if label >= 4:
             h, dh, d2h = self.gains[label - 4]
             hv = h(v)
@@ -543,7 +558,7 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     w1 = np.concatenate((a[noisy], b[noisy], d_lo, d_hi, p_lo, p_hi, w_max))
     l1 = np.concatenate((kind[noisy], kind[noisy], d_kind, d_kind, which + 4, which + 4,
                          np.zeros(w_max.size, dtype=int)))
-    f1, s1, L1 = fun.evaluate(w1, l1)
+    f1, s1, _, L1 = fun.evaluate(w1, l1)
     ends = np.cumsum([2 * noisy.size, 2 * dips.size, 2 * at.size])
     f_noisy, f_dip, s_peak, _ = np.split(f1, ends)
     s_dip = np.split(s1, ends)[1]
