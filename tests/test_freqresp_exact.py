@@ -7,7 +7,10 @@ normwise accurate, about 1e-9 relative near the slow modes, and is no
 reference). The reference is ``numpy.linalg.solve`` (LU with partial pivoting) of
 the original system at each mode's damped frequency, at its half-power points
 and just beside it. The margins are compared with crossings refined by Brent's
-method on that LU response.
+method on that LU response. The batched slopes (first and second derivatives) are
+checked against central differences of the LU response, and a block-form model with
+a rigid body, a defective lightly damped pair and coincident modes (where the
+block-diagonal Schur form must keep the eigenvalue groups together) against LU.
 """
 
 import math
@@ -89,3 +92,50 @@ def test_margins_within_1e_10_of_the_lu_reference(n_modes):
     for c in m.phase_crossings:
         assert c.magnitude >= MAGNITUDE_FLOOR
         assert abs(lu_response(mats, c.freq_rad_s).imag) <= 1e-9 * c.magnitude
+
+
+def test_array_slopes_match_central_differences_of_the_lu_response():
+    mats = loop_matrices(29)
+    resp = SisoResponse(mats)
+    w = np.array([0.7, 3.1, 40.0, 400.0])
+    value, slope, curvature = resp.with_slope(w, second=True)
+    h = 1e-4 * w
+    plus = np.array([lu_response(mats, x) for x in w + h])
+    minus = np.array([lu_response(mats, x) for x in w - h])
+    centre = np.array([lu_response(mats, x) for x in w])
+    assert np.all(np.abs(value - centre) <= 1e-12 * np.abs(centre))
+    first = (plus - minus) / (2 * h)
+    second = (plus - 2 * centre + minus) / h**2
+    assert np.all(np.abs(slope - first) <= 1e-5 * np.abs(first))
+    assert np.all(np.abs(curvature - second) <= 1e-5 * np.abs(second))
+    scalar = np.array([resp.with_slope(x) for x in w])  # one frequency at a time
+    assert np.all(np.abs(scalar[:, 0] - value) <= 1e-14 * np.abs(value))
+    assert np.all(np.abs(scalar[:, 1] - slope) <= 1e-14 * np.abs(slope))
+
+
+def _mode(w: float, zeta: float = 0.005) -> np.ndarray:
+    return np.array([[0.0, 1.0], [-w * w, -2 * zeta * w]])
+
+
+def defective_model():
+    """A rigid body (Jordan block at 0), a defective lightly damped pair (Jordan block of
+    a 10 rad/s mode), a mode 1e-10 relative beside it and a repeated one, in block form."""
+    M = _mode(10.0)
+    blocks = [np.array([[0.0, 1.0], [0.0, 0.0]]),
+              np.block([[M, np.eye(2)], [np.zeros((2, 2)), M]]),
+              _mode(10.0 * (1 + 1e-10)), _mode(10.0), _mode(10.0), _mode(3.0), _mode(400.0)]
+    A = scipy.linalg.block_diag(*blocks)
+    rng = np.random.default_rng(3)
+    n = A.shape[0]
+    return A, rng.uniform(0.5, 1.0, (n, 1)), rng.uniform(0.5, 1.0, (1, n)), np.zeros((1, 1))
+
+
+def test_defective_and_coincident_modes_stay_exact():
+    mats = defective_model()
+    w = np.concatenate([np.geomspace(0.01, 1e4, 200), 10 + np.linspace(-0.2, 0.2, 41),
+                        3 + np.linspace(-0.05, 0.05, 11)])
+    ref = np.array([lu_response(mats, x) for x in w])
+    resp = SisoResponse(mats)
+    for values, rel in ((resp(w), 1e-12), (resp.with_slope(w)[0], 1e-12), (resp.scan(w), 1e-10)):
+        assert np.max(np.abs(values - ref) / np.abs(ref)) <= rel
+    assert abs(resp.at(10.0) - lu_response(mats, 10.0)) <= 1e-12 * abs(lu_response(mats, 10.0))
