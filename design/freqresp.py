@@ -45,7 +45,7 @@ _DECOUPLING_BOUND = 100.0
 _REFINED = 1e-8
 #: Most refinement steps (the first is always taken).
 _REFINEMENT_MAX = 4
-_SCAN_CHUNK = 256  # frequencies per chunk of the scan (temporaries stay in cache)
+_SCAN_CHUNK = 4096  # frequencies per chunk of the scan (bounds its work buffer)
 _TRMM = scipy.linalg.blas.ztrmm
 _TRSM = scipy.linalg.blas.ztrsm
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
@@ -99,18 +99,18 @@ def _block_diagonalize(T: np.ndarray):
         for i in range(n - 2, -1, -1):
             g = T[i, i + 1:] @ Y[i + 1:, i + 1:]
             gap = lam[i + 1:] - lam[i]
-            y = g / gap
+            y = Y[i, i + 1:]
+            np.divide(g, gap, out=y)
             for k, e in larger:  # forward recursion y_K (T_KK - T_ii I) = g_K
                 for c in range(k + 1 - i - 1, e - i - 1):
                     y[c] = (g[c] - y[k - i - 1:c] @ T[k:c + i + 1, c + i + 1]) / gap[c]
-            far = np.flatnonzero(~(np.abs(y) <= _DECOUPLING_BOUND))
-            if far.size:
+            if not np.max(np.abs(y)) <= _DECOUPLING_BOUND:  # also catches NaN
+                far = np.flatnonzero(~(np.abs(y) <= _DECOUPLING_BOUND))
                 end = int(ends[far[-1] + i + 1])
                 Y[i + 1:end, i + 1:end] = np.eye(end - i - 1)
                 y[:end - i - 1] = 0.0
                 ends[i:end] = end
                 larger = [(k, e) for k, e in larger if k >= end] + [(i, end)]
-            Y[i, i + 1:] = y
     return np.unique(np.concatenate(([0], ends))), Y
 
 
@@ -226,16 +226,23 @@ class SisoResponse:
         omega = np.asarray(omega, dtype=float)
         w = omega.ravel()
         out = np.empty(w.size, dtype=complex)
+        # Partial fractions over the 1×1 blocks in real arithmetic: with jω - λ = -α + jδ
+        # and residue r = p + jq, r / (jω - λ) = ((qδ - pα) - j(pδ + qα)) / (α² + δ²).
         p, q, alpha = self._residues.real, self._residues.imag, self._lam.real
+        weights = np.block([[q, -p * alpha[:, 0]], [-p, -q * alpha[:, 0]]])
+        n1 = p.size
+        buf = np.empty((2 * n1, min(w.size, _SCAN_CHUNK)))
         with np.errstate(divide="ignore", invalid="ignore"):  # ω on an undamped pole: inf/nan
             for lo in range(0, w.size, _SCAN_CHUNK):
-                # Partial fractions over the 1×1 blocks in real arithmetic: with
-                # jω - λ = -α + jδ, r / (jω - λ) = r (-α - jδ) / (α² + δ²).
-                delta = w[None, lo:lo + _SCAN_CHUNK] - self._lam.imag
-                inv = 1.0 / (alpha ** 2 + delta * delta)
-                frac = delta * inv
-                out[lo:lo + _SCAN_CHUNK] = (q @ frac - (p * alpha[:, 0]) @ inv
-                                            - 1j * ((q * alpha[:, 0]) @ inv + p @ frac))
+                chunk = w[lo:lo + _SCAN_CHUNK]
+                delta, inv = buf[:n1, :chunk.size], buf[n1:, :chunk.size]
+                np.subtract(chunk[None, :], self._lam.imag, out=delta)
+                np.multiply(delta, delta, out=inv)
+                inv += alpha ** 2
+                np.divide(1.0, inv, out=inv)
+                delta *= inv
+                part = weights @ buf[:, :chunk.size]
+                out.real[lo:lo + chunk.size], out.imag[lo:lo + chunk.size] = part
             for group in self._groups:
                 lo, hi = group[0], group[0] + group[1] * group[2]
                 v = np.broadcast_to(self._b[lo:hi].reshape(group[1], group[2], 1),
