@@ -45,6 +45,10 @@ MAGNITUDE_FLOOR = 1e-12
 #: Newton refinement of crossings: relative step at convergence, and the step budget.
 _NEWTON_RTOL = 1e-13
 _NEWTON_MAX = 12
+#: Newton refinement of the extrema of tangency dips and of the peaks: relative step at
+#: convergence (the tolerances of the bounded searches they replace; the error is far below).
+_EXTREMUM_RTOL = 1e-12
+_PEAK_RTOL = 1e-10
 #: Newton refinement of crossings: converged when the predicted relative error of the
 #: next point (quadratic convergence, from the curvature) is below this.
 _NEWTON_PREDICTED = 1e-16
@@ -381,23 +385,24 @@ def _scalar(fun_slope, kind: int):
     return lambda w: float(fun_slope(np.array([w]), np.array([kind]))[0][0])
 
 
-def _newton_roots(fun, a, b, fa, fb, kind) -> np.ndarray:
+def _newton_roots(fun, a, b, fa, fb, kind, rtol=_NEWTON_RTOL) -> np.ndarray:
     """Roots of ``f`` in the brackets [a_i, b_i] (``fa``, ``fb`` its values, opposite signs).
 
     ``fun(w, kind)`` maps arrays of ω and of function labels to the arrays ``(f,
     df/dω, d²f/dω²)`` (the last NaN where unknown); all brackets (label ``kind[i]``)
     are refined together, each by Newton steps on the exact values, kept inside its
     shrinking bracket (bisection when a step leaves it), from the secant point of the
-    bracket. A bracket has converged when its step is below 1e-13 relative
-    (quadratic convergence: the error is far below it), or, where ``d²f`` is known and
-    the step is below 1e-7 relative (the quadratic regime), when the Newton error
-    estimate ``|d²f / (2 df)| step²`` of the new point is below
+    bracket. A bracket has converged when its step is below ``rtol`` relative (per
+    bracket or one for all; quadratic convergence: the error is far below it), or,
+    where ``d²f`` is known and the step is below 1e-7 relative (the quadratic regime),
+    when the Newton error estimate ``|d²f / (2 df)| step²`` of the new point is below
     :data:`_NEWTON_PREDICTED` relative. Brackets not converged after
     :data:`_NEWTON_MAX` steps fall back to Brent's method on exact end values, and
     give no root (NaN) when those do not change sign (a grid sign change of rounding
     size). Returns one entry per bracket.
     """
     a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
+    rtol = np.broadcast_to(rtol, a.shape)
     x = a - fa * (b - a) / (fb - fa)
     roots = np.full(a.size, np.nan)
     todo = np.arange(a.size)
@@ -415,7 +420,7 @@ def _newton_roots(fun, a, b, fa, fb, kind) -> np.ndarray:
             step = np.where((df != 0) & np.isfinite(df), f / df, np.inf)
             predicted = np.abs(0.5 * d2f / df) * step ** 2
         new = xt - step
-        done = ((np.abs(step) <= _NEWTON_RTOL * np.abs(xt))
+        done = ((np.abs(step) <= rtol[todo] * np.abs(xt))
                 | ((np.abs(step) <= 1e-7 * np.abs(xt))
                    & (predicted <= _NEWTON_PREDICTED * np.abs(xt)))) & ~zero
         roots[todo[done]] = new[done]
@@ -581,7 +586,8 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     roots = _newton_roots(fun, *(np.concatenate(v) for v in (
         (a[keep], d_lo[valley], p_lo[brk]), (b[keep], d_hi[valley], p_hi[brk]),
         (fa[keep], s_lo[valley], ps_lo[brk]), (fb[keep], s_hi[valley], ps_hi[brk]),
-        (kind[keep], d_kind[valley] + 2, which[brk] + 4))))
+        (kind[keep], d_kind[valley] + 2, which[brk] + 4))),
+        rtol=np.repeat([_NEWTON_RTOL, _EXTREMUM_RTOL, _PEAK_RTOL], [n_cross, n_valley, brk.sum()]))
     w_cross, w_valley, w_brk = np.split(roots, [n_cross, n_cross + n_valley])
     k_cross = kind[keep]
     w_ext = np.empty(dips.size)
