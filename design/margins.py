@@ -475,38 +475,39 @@ class _LoopFunctions:
     def evaluate(self, w: np.ndarray, label: np.ndarray):
         """``(f, df/dω, d²f/dω², L)``, as :meth:`__call__`, with the exact ``L(jω)``."""
         value, d1, d2 = self.resp.with_slope(w, second=True)
-        f, df, d2f = np.empty(w.size), np.empty(w.size), np.full(w.size, np.nan)
-        for lab in np.unique(label):
-            sel = label == lab
-            f[sel], df[sel] = self._one(int(lab), value[sel], d1[sel], d2[sel])
-            if lab < 2:
-                d2f[sel] = self._one(int(lab) + 2, value[sel], d1[sel], d2[sel])[1]
-        return f, df, d2f, value
-
-    def _one(self, label: int, v, v1, v2):
-        """``(f, df/dω)`` of function ``label`` from ``L``, ``L'`` and ``L''``."""
-        if label >= 4:
-            h, dh, d2h = self.gains[label - 4]
-            hv = h(v)
-            q1 = dh(v) * v1 / hv
-            return q1.real, ((d2h(v) * v1 ** 2 + dh(v) * v2) / hv - q1 ** 2).real
-        size = np.abs(v)
+        # The derivatives of log|L| and sin∠L (labels 0-3), for every point at once.
+        size = np.abs(value)
         nonzero = size > 0
         with np.errstate(invalid="ignore", divide="ignore"):
-            r1 = v1 / v
-            r2 = v2 / v - r1 * r1
-            if label in (0, 2):
-                return (np.log(size), r1.real) if label == 0 else (r1.real, r2.real)
+            r1 = d1 / value
+            r2 = d2 / value - r1 * r1
             size_1 = np.where(nonzero, size, 1.0)
-            cos, sin = v.real / size_1, v.imag / size_1
-            pair = ((sin, cos * r1.imag) if label == 1
-                    else (cos * r1.imag, cos * r2.imag - sin * r1.imag ** 2))
-        return tuple(np.where(nonzero, p, 0.0) for p in pair)
+            cos, sin = value.real / size_1, value.imag / size_1
+            log_mag = np.log(size)
+        sine = [np.where(nonzero, v, 0.0) for v in
+                (sin, cos * r1.imag, cos * r2.imag - sin * r1.imag ** 2)]
+        chain = [log_mag, r1.real, r2.real, np.full(w.size, np.nan)]
+        f = np.choose(np.minimum(label, 4), [chain[0], sine[0], chain[1], sine[1], chain[3]])
+        df = np.choose(np.minimum(label, 4), [chain[1], sine[1], chain[2], sine[2], chain[3]])
+        d2f = np.choose(np.minimum(label, 2), [chain[2], sine[2], chain[3]])
+        for k, (h, dh, d2h) in enumerate(self.gains):
+            sel = label == 4 + k
+            if sel.any():
+                v, v1, v2 = value[sel], d1[sel], d2[sel]
+                hv = h(v)
+                q1 = dh(v) * v1 / hv
+                f[sel] = q1.real
+                df[sel] = ((d2h(v) * v1 ** 2 + dh(v) * v2) / hv - q1 ** 2).real
+        return f, df, d2f, value
 
-    def value(self, label: int, v: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def value(label: int, v: np.ndarray) -> np.ndarray:
         """Function 0 (``log|L|``) or 1 (``sin∠L``) from exact values ``v`` of L."""
-        with np.errstate(divide="ignore"):
-            return self._one(label, v, np.zeros_like(v), np.zeros_like(v))[0]
+        size = np.abs(v)
+        if label == 0:
+            with np.errstate(divide="ignore"):
+                return np.log(size)
+        return np.where(size > 0, v.imag / np.where(size > 0, size, 1.0), 0.0)
 
 
 def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
