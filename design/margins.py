@@ -6,15 +6,16 @@ loop is ``feedback(L, 1)``, ``S = 1/(1 + L)`` and ``T = L/(1 + L)``.
 :func:`loop_margins` evaluates ``L(jω)`` with :class:`design.freqresp.SisoResponse`
 on a grid that resolves every lightly damped pole and zero, reports every gain
 crossover (``|L| = 1``) and every phase crossover (``∠L = -180° mod 360°``),
-each refined by safeguarded Newton steps on the exact response
-(:meth:`design.freqresp.SisoResponse.at`, iteratively refined against the
-original matrices) to 1e-12 relative in frequency (phase crossings where
-``|L|`` is below :data:`MAGNITUDE_FLOOR` are dropped as numerically
-meaningless), and the peaks of ``|S|``, ``|T|`` and of the disk-margin function
-``|S + (σ - 1)/2|`` (Seiler, Packard & Gahinet, "An introduction to disk
-margins", IEEE CSM 2020), refined by Brent's method on their exact slope.
-Stability is decided from the eigenvalues of the closed-loop state matrix, never
-from the grid.
+each refined by safeguarded Newton steps on the exact response (iteratively
+refined against the original matrices) to 1e-12 relative in frequency or
+better (phase crossings where ``|L|`` is below :data:`MAGNITUDE_FLOOR` are
+dropped as numerically meaningless), and the peaks of ``|S|``, ``|T|`` and of
+the disk-margin function ``|S + (σ - 1)/2|`` (Seiler, Packard & Gahinet, "An
+introduction to disk margins", IEEE CSM 2020), refined by Newton steps on their
+exact slope. All crossings and peaks are refined together, one batched response
+evaluation (:meth:`design.freqresp.SisoResponse.with_slope` on an array) per
+Newton step. Stability is decided from the eigenvalues of the closed-loop state
+matrix, never from the grid.
 
 :func:`loop_at_a_time_margins` breaks one channel of a square MIMO loop at a
 time with the other channels closed.
