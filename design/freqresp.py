@@ -196,9 +196,14 @@ class SisoResponse:
     @staticmethod
     def _group_solve(group, v: np.ndarray, s: np.ndarray) -> np.ndarray:
         """``(s_j I - T_K)^-1 v[K, :, j]`` for the blocks K of one size, by back substitution."""
-        _, _, size, upper, diag = group
+        _, blocks, size, upper, diag = group
         w = np.empty(v.shape, dtype=complex)
         w[:, -1] = v[:, -1] / (s - diag[:, -1])
+        if blocks == 1:  # one (typically large) block: plain vector-matrix products
+            u, d, x, y = upper[0, :, 0], diag[0], v[0], w[0]
+            for t in range(size - 2, -1, -1):
+                y[t] = (x[t] + u[t, t + 1:] @ y[t + 1:]) / (s - d[t])
+            return w
         for t in range(size - 2, -1, -1):
             w[:, t] = (v[:, t] + (upper[:, t, :, t + 1:] @ w[:, t + 1:])[:, 0]) / (s - diag[:, t])
         return w

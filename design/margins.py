@@ -519,15 +519,16 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     :func:`_newton_roots` on the exact response; a sign change with an end value
     below 1e-8 (rounding size for the scan) is first confirmed by exact end values.
     A tangency dip is extremised (Newton on the slope of its function where that
-    changes sign between the dip's neighbours, else bounded scalar minimisation to
-    1e-12 relative) and, if the function changes sign there, both roots are refined.
+    changes sign between the dip's neighbours and Newton finds a root, else bounded
+    scalar minimisation to 1e-12 relative) and, if the function changes sign there,
+    both roots are refined.
     The peak of ``|h(L(jω))|`` for each ``(h, dh, d2h)`` of ``gains`` (``dh``, ``d2h``
     the derivatives of ``h`` in L) starts from the grid's local maxima within
     :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with neighbours
     ``lo < ω_i < hi`` is refined at the root of the exact slope of ``log|h|`` when it
-    changes sign over ``[lo, hi]``, else by bounded scalar maximisation (to 1e-10
-    relative in ω). The roots of crossings, dips and peaks share every batched
-    evaluation (:class:`_LoopFunctions`).
+    changes sign over ``[lo, hi]`` and Newton finds that root, else by bounded scalar
+    maximisation (to 1e-10 relative in ω). The roots of crossings, dips and peaks
+    share every batched evaluation (:class:`_LoopFunctions`).
 
     Returns ``(crossings, peaks)``: the gain and phase crossings as
     ``(kind, ω, L(jω))`` and one :class:`Peak` per gain.
@@ -594,13 +595,14 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     k_cross = kind[keep]
     w_ext = np.empty(dips.size)
     w_ext[valley] = w_valley
-    for j in np.flatnonzero(~valley):
+    for j in np.flatnonzero(np.isnan(w_ext) | ~valley):  # unbracketed, or slope at noise level
         f = _scalar(fun, d_kind[j])
         w_ext[j] = scipy.optimize.minimize_scalar(
             lambda w, sg=sign[j], f=f: sg * f(w), method="bounded", bounds=(d_lo[j], d_hi[j]),
             options={"xatol": 1e-12 * grid[dips[j]]}).x
     w_peak = np.full(at.size, np.nan)
     w_peak[brk] = w_brk
+    brk &= ~np.isnan(w_peak)  # a slope at noise level gets the bounded search instead
     peak_values = np.full(at.size, -np.inf)
     for j in np.flatnonzero(cand & ~brk):
         h = gains[which[j]][0]
