@@ -46,7 +46,9 @@ _REFINED = 1e-8
 #: Most refinement steps (the first is always taken).
 _REFINEMENT_MAX = 4
 _SCAN_CHUNK = 4096  # frequencies per chunk of the scan (bounds its work buffer)
+_FEW = 4  # at most this many frequencies: larger blocks by one LAPACK solve per frequency
 _TRMM = scipy.linalg.blas.ztrmm
+_ZTRTRS = scipy.linalg.lapack.ztrtrs
 _TRSM = scipy.linalg.blas.ztrsm
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
 _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4, 8])
@@ -164,6 +166,15 @@ class SisoResponse:
             offset += rows.size
         order = np.concatenate(order)
         self._n1 = sizes[sizes == 1].size
+        # The larger blocks as one block-diagonal triangular matrix (rows n1: of w), with
+        # -D there and the shift on the diagonal set per frequency: one LAPACK solve per
+        # frequency where only a few are solved at once.
+        rows = order[self._n1:]
+        block_of = starts[np.searchsorted(starts, rows, "right") - 1]  # start of each row's block
+        self._work = np.asfortranarray(-np.triu(T[rows[:, None], rows[None, :]])
+                                       * (block_of[:, None] == block_of[None, :]))
+        self._work_diag = -np.diag(self._work).copy()
+        self._work_idx = np.arange(rows.size)
         self._T = T
         self._to_x = _TRMM(1.0, Y, Z * scale[:, None], side=1, diag=1)[:, order]  # x = S Z Y w
         self._to_w = _TRSM(1.0, Y, Z.conj().T / scale[None, :], diag=1)[order]
@@ -187,6 +198,13 @@ class SisoResponse:
         w = np.empty(v.shape, dtype=complex)
         n1 = self._n1
         w[:n1] = v[:n1] / (s - self._lam)
+        if 0 < s.size <= _FEW and self._groups:
+            for j, sj in enumerate(s):
+                self._work[self._work_idx, self._work_idx] = sj - self._work_diag
+                w[n1:, j], info = _ZTRTRS(self._work, v[n1:, j])
+                if info:  # s on a pole
+                    w[n1:, j] = np.inf
+            return w
         for group in self._groups:
             lo, hi = group[0], group[0] + group[1] * group[2]
             w[lo:hi] = self._group_solve(group, v[lo:hi].reshape(group[1], group[2], -1),
