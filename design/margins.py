@@ -453,6 +453,19 @@ def _sign_changes(grid: np.ndarray, values: np.ndarray, candidates: np.ndarray):
             np.flatnonzero(dip & candidates))
 
 
+def _distinct_neighbours(values: np.ndarray, i: int) -> tuple[int, int]:
+    """The nearest grid indices below and above ``i`` (clamped to the grid) whose
+    ``values`` differ from ``values[i]`` by more than the scan's rounding
+    (:data:`_SCAN_NOISE` relative): points of a tight cluster that the scan cannot
+    order do not bound a peak."""
+    lo, hi = max(i - 1, 0), min(i + 1, values.size - 1)
+    while lo > 0 and abs(values[lo] - values[i]) <= _SCAN_NOISE * values[i]:
+        lo -= 1
+    while hi < values.size - 1 and abs(values[hi] - values[i]) <= _SCAN_NOISE * values[i]:
+        hi += 1
+    return lo, hi
+
+
 class _LoopFunctions:
     """The functions of ω whose roots :func:`loop_margins` refines, by integer label.
 
@@ -525,7 +538,8 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     The peak of ``|h(L(jω))|`` for each ``(h, dh, d2h)`` of ``gains`` (``dh``, ``d2h``
     the derivatives of ``h`` in L) starts from the grid's local maxima within
     :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with neighbours
-    ``lo < ω_i < hi`` is refined at the root of the exact slope of ``log|h|`` when it
+    ``lo < ω_i < hi`` (the nearest with scan values distinguishable from its own,
+    :func:`_distinct_neighbours`) is refined at the root of the exact slope of ``log|h|`` when it
     changes sign over ``[lo, hi]`` and Newton finds that root, else by bounded scalar
     maximisation (to 1e-10 relative in ω). The roots of crossings, dips and peaks
     share every batched evaluation (:class:`_LoopFunctions`).
@@ -559,7 +573,9 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
         which.append(np.full(local.size, k))
         at.append(local)
     which, at = np.concatenate(which), np.concatenate(at)
-    p_lo, p_hi = grid[np.maximum(at - 1, 0)], grid[np.minimum(at + 1, grid.size - 1)]
+    bounds = [_distinct_neighbours(h_grid[k], i) for k, i in zip(which, at, strict=True)]
+    p_lo, p_hi = (grid[np.array(v, dtype=int)] for v in (zip(*bounds, strict=True)
+                                                          if bounds else ([], [])))
 
     # One exact evaluation: noisy bracket ends, dip neighbours, peak neighbours, maxima.
     noisy = np.flatnonzero(np.minimum(np.abs(fa), np.abs(fb)) < _SCAN_NOISE)
