@@ -2,19 +2,24 @@
 
 :class:`SisoResponse` balances ``A`` (diagonal scaling only), reduces it once
 to complex Schur form ``A = Z T Z^H`` (unitary, so backward stable) and then
-solves ``(jω I - T) x = Z^H b`` by back substitution at every frequency. This
-is the Hessenberg approach carried one step further: the triangular ``T``
-shares all its off-diagonal entries across frequencies, so a whole grid is
-solved with blocked matrix products in O(n² · n_ω) work and O(n · n_ω) memory,
-and it stays exact for defective (rigid-body) eigenvalues where an
-eigendecomposition would not. The unitary reduction is only normwise
-backward stable (error ``eps·||A||``, which near a slow lightly damped mode
-of a model with fast modes is 1e-9..1e-8 relative), so every returned value
-is corrected by iterative refinement against the original ``A``: the
-residual ``B - (jωI - A) x`` uses ``A`` itself and the correction is solved in
-Schur form. Fixed-precision refinement converges to the solution with a
-componentwise small residual, the accuracy of an LU solve of the original
-system (Skeel 1980; Higham, *Accuracy and Stability*, §12.2).
+splits the triangular ``T`` into a block-diagonal form ``T = Y D Y^-1``
+(Bavely & Stewart, "An algorithm for computing reducing subspaces by block
+diagonalization", SIAM J. Numer. Anal. 1979): ``Y`` is unit upper triangular
+and a group of eigenvalues is split off only where the decoupling Sylvester
+solution stays below :data:`_DECOUPLING_BOUND`, so ``Y`` is well conditioned,
+and nearly coincident or defective eigenvalues (rigid-body double
+integrators) stay together in one triangular diagonal block of ``D``, where
+they are solved by back substitution and stay exact. Solving
+``(jω I - D) w = Y^-1 Z^H b`` then costs O(n) per frequency (a partial-fraction
+sum over the 1×1 blocks), a whole grid O(n · n_ω). The reductions are only
+normwise backward stable (error ``eps·||A||``, which near a slow lightly
+damped mode of a model with fast modes is 1e-9..1e-8 relative), so every
+returned exact value is corrected by iterative refinement against the
+original ``A``: the residual ``B - (jωI - A) x`` uses ``A`` itself and the
+correction is solved in the block form, until a correction is below
+:data:`_REFINED` of the state. Fixed-precision refinement converges to the
+solution with a componentwise small residual, the accuracy of an LU solve of
+the original system (Skeel 1980; Higham, *Accuracy and Stability*, §12.2).
 
 :func:`frequency_grid` builds the default analysis grid: logarithmic over two
 decades beyond the characteristic frequencies, plus points packed within a
@@ -24,16 +29,27 @@ resonances and anti-resonances are never stepped over.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.linalg
 
 from arcsec.design.lti import abcd, rigid_tolerance
 
-_BLOCK = 48  # rows per block of the blocked back substitution
-#: Iterative-refinement steps against the original matrices (one suffices in fixed precision
-#: to reach componentwise backward stability when the Schur solve is accurate to a few digits).
-_REFINEMENT_STEPS = 1
+#: Largest entry (dimensionless) of a decoupling solution ``X`` that splits a group of
+#: eigenvalues of the Schur form off from the rest; a larger one keeps them in one block.
+_DECOUPLING_BOUND = 100.0
+#: Iterative refinement stops once a correction is at most this fraction of the state
+#: (max norm): the next one would be below rounding, since refinement in fixed precision
+#: contracts the error by about the solver's relative accuracy per step.
+_REFINED = 1e-8
+#: Most refinement steps (the first is always taken).
+_REFINEMENT_MAX = 4
+_SCAN_CHUNK = 4096  # frequencies per chunk of the scan (bounds its work buffer)
+_FEW = 4  # at most this many frequencies: larger blocks by one LAPACK solve per frequency
+_TRMM = scipy.linalg.blas.ztrmm
 _ZTRTRS = scipy.linalg.lapack.ztrtrs
+_TRSM = scipy.linalg.blas.ztrsm
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
 _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4, 8])
 
@@ -65,19 +81,54 @@ def siso_abcd(sys, what: str = "this analysis"):
     return A, B, C, D
 
 
+def _block_diagonalize(T: np.ndarray):
+    """Block starts and unit upper triangular ``Y`` with ``T Y = Y D``, D the diagonal blocks.
+
+    Rows from the bottom up: row i of ``T Y = Y D`` beyond its own block reads
+    ``Y_i (D_22 - T_ii I) = T[i, i+1:] Y[i+1:, :]``, solved with the blocks found
+    so far (divisions for 1×1 blocks, a short recursion in larger ones). Where an
+    entry exceeds :data:`_DECOUPLING_BOUND` (``T_ii`` too close to an eigenvalue
+    below), row i joins every block down to the last such column, and its entries
+    inside the merged block are dropped (``Y`` is the identity there); the entries
+    beyond a block do not depend on how the rows above it are grouped.
+    """
+    n = T.shape[0]
+    lam = np.diag(T)
+    Y = np.eye(n, dtype=complex)
+    ends = np.arange(1, n + 1)  # ends[k]: end (exclusive) of the block holding row k
+    larger = []  # (start, end) of the blocks below row i that are larger than 1×1
+    with np.errstate(divide="ignore", invalid="ignore"):  # equal eigenvalues: inf/nan, merged
+        for i in range(n - 2, -1, -1):
+            g = T[i, i + 1:] @ Y[i + 1:, i + 1:]
+            gap = lam[i + 1:] - lam[i]
+            y = Y[i, i + 1:]
+            np.divide(g, gap, out=y)
+            for k, e in larger:  # forward recursion y_K (T_KK - T_ii I) = g_K
+                for c in range(k + 1 - i - 1, e - i - 1):
+                    y[c] = (g[c] - y[k - i - 1:c] @ T[k:c + i + 1, c + i + 1]) / gap[c]
+            if not np.max(np.abs(y)) <= _DECOUPLING_BOUND:  # also catches NaN
+                far = np.flatnonzero(~(np.abs(y) <= _DECOUPLING_BOUND))
+                end = int(ends[far[-1] + i + 1])
+                Y[i + 1:end, i + 1:end] = np.eye(end - i - 1)
+                y[:end - i - 1] = 0.0
+                ends[i:end] = end
+                larger = [(k, e) for k, e in larger if k >= end] + [(i, end)]
+    return np.unique(np.concatenate(([0], ends))), Y
+
+
 class SisoResponse:
     """Frequency response ``G(jω) = C (jωI - A)^-1 B + D`` of a SISO system.
 
     Build once, then call with an array of frequencies ``omega`` (rad/s, any
     shape; returns the complex response of that shape) or use :meth:`at` for one
-    frequency. Both are *exact*: the Schur-form solution is corrected by
-    iterative refinement against the original matrices (the residual
-    ``B - (jωI - A) x`` is formed with ``A`` itself, the correction solved in
-    Schur form), which gives the componentwise accuracy of an LU solve of
-    ``(jωI - A) x = B`` near every mode, where the unitary reduction alone
-    loses digits to ``eps·||A||`` (1e-9..1e-8 relative near low-frequency
-    modes of stiff flexible models). :meth:`scan` is the unrefined blocked
-    solve, for locating crossings on a dense grid before they are refined.
+    frequency. Both are *exact*: the block-diagonal Schur-form solution is
+    corrected by iterative refinement against the original matrices (the
+    residual ``B - (jωI - A) x`` is formed with ``A`` itself, the correction
+    solved in the block form), which gives the componentwise accuracy of an LU
+    solve of ``(jωI - A) x = B`` near every mode, where the reductions alone
+    lose digits to ``eps·||A||`` (1e-9..1e-8 relative near low-frequency
+    modes of stiff flexible models). :meth:`scan` is the unrefined solve, for
+    locating crossings on a dense grid before they are refined.
 
     Parameters
     ----------
@@ -99,45 +150,91 @@ class SisoResponse:
         A, B, C, D = siso_abcd(sys, "SisoResponse")
         _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
         T, Z = scipy.linalg.schur(A * scale[None, :] / scale[:, None], output="complex")
+        starts, Y = _block_diagonalize(T)
+        sizes = np.diff(starts)
+        # Block coordinates w in the order: the 1×1 blocks, then the larger blocks grouped
+        # by size (block-major), so each group is a (blocks, size, columns) view.
+        order = [starts[:-1][sizes == 1]]
+        self._groups = []  # (first row, blocks, size, strictly upper parts, diagonals)
+        offset = order[0].size
+        for size in np.unique(sizes[sizes > 1]):
+            rows = starts[:-1][sizes == size][:, None] + np.arange(size)[None, :]
+            block = T[rows[:, :, None], rows[:, None, :]]
+            self._groups.append((offset, rows.shape[0], size, np.triu(block, 1)[:, :, None, :],
+                                 np.diagonal(block, 0, 1, 2)[:, :, None].copy()))
+            order.append(rows.ravel())
+            offset += rows.size
+        order = np.concatenate(order)
+        self._n1 = sizes[sizes == 1].size
+        # The larger blocks as one block-diagonal triangular matrix (rows n1: of w), with
+        # -D there and the shift on the diagonal set per frequency: one LAPACK solve per
+        # frequency where only a few are solved at once.
+        rows = order[self._n1:]
+        block_of = starts[np.searchsorted(starts, rows, "right") - 1]  # start of each row's block
+        self._work = np.asfortranarray(-np.triu(T[rows[:, None], rows[None, :]])
+                                       * (block_of[:, None] == block_of[None, :]))
+        self._work_diag = -np.diag(self._work).copy()
+        self._work_idx = np.arange(rows.size)
         self._T = T
-        self._to_x = Z * scale[:, None]                            # x = S Z y
-        self._to_y = np.ascontiguousarray(Z.conj().T / scale[None, :])  # y = Z^H S^-1 x
+        self._to_x = _TRMM(1.0, Y, Z * scale[:, None], side=1, diag=1)[:, order]  # x = S Z Y w
+        self._to_w = _TRSM(1.0, Y, Z.conj().T / scale[None, :], diag=1)[order]
+        self._to_x_norm = float(np.max(np.sum(np.abs(self._to_x), axis=1)))
         self._A = A
-        self._Ac = A.astype(complex)
         self._bx = B[:, 0].astype(complex)
         self._cx = C[0].astype(complex)
-        self._b = self._to_y @ B[:, 0]
-        self._c = (C[0] * scale) @ Z
+        self._b = self._to_w @ B[:, 0]
+        self._c = C[0] @ self._to_x
         self._d = complex(D[0, 0])
         self._sys = (A, B, C, D)
-        self._work = np.asfortranarray(-T)  # -T with jω on the diagonal, reused by at()
-        self._diag = np.diag(T).copy()
-        self._idx = np.arange(T.shape[0])
-        self.poles = self._diag.copy()
+        self.poles = np.diag(T).copy()
+        self._lam = np.diag(T)[order[:self._n1]][:, None]
+        self._residues = self._c[:self._n1] * self._b[:self._n1]
         self.feedthrough = float(D[0, 0])
         self.origin_tol = rigid_tolerance(A)
         self._singular = None
 
-    def _triangular(self, rhs: np.ndarray, s: np.ndarray) -> np.ndarray:
-        """``(s_j I - T)^-1 rhs[:, j]`` for every column j, by blocked back substitution."""
-        n = self._T.shape[0]
-        x = np.empty((n, s.size), dtype=complex)
-        for hi in range(n, 0, -_BLOCK):
-            lo = max(0, hi - _BLOCK)
-            r = rhs[lo:hi] + self._T[lo:hi, hi:] @ x[hi:]
-            for k in range(hi - 1, lo - 1, -1):
-                x[k] = (r[k - lo] + self._T[k, k + 1:hi] @ x[k + 1:hi]) / (s - self._T[k, k])
-        return x
+    def _block_solve(self, v: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """``(s_j I - D)^-1 v[:, j]`` for every column j (D the block-diagonal form)."""
+        w = np.empty(v.shape, dtype=complex)
+        n1 = self._n1
+        w[:n1] = v[:n1] / (s - self._lam)
+        if 0 < s.size <= _FEW and self._groups:
+            for j, sj in enumerate(s):
+                self._work[self._work_idx, self._work_idx] = sj - self._work_diag
+                w[n1:, j], info = _ZTRTRS(self._work, v[n1:, j])
+                if info:  # s on a pole
+                    w[n1:, j] = np.inf
+            return w
+        for group in self._groups:
+            lo, hi = group[0], group[0] + group[1] * group[2]
+            w[lo:hi] = self._group_solve(group, v[lo:hi].reshape(group[1], group[2], -1),
+                                         s).reshape(hi - lo, -1)
+        return w
 
-    def _residual(self, x: np.ndarray, s) -> np.ndarray:
+    @staticmethod
+    def _group_solve(group, v: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """``(s_j I - T_K)^-1 v[K, :, j]`` for the blocks K of one size, by back substitution."""
+        _, blocks, size, upper, diag = group
+        w = np.empty(v.shape, dtype=complex)
+        w[:, -1] = v[:, -1] / (s - diag[:, -1])
+        if blocks == 1:  # one (typically large) block: plain vector-matrix products
+            u, d, x, y = upper[0, :, 0], diag[0], v[0], w[0]
+            for t in range(size - 2, -1, -1):
+                y[t] = (x[t] + u[t, t + 1:] @ y[t + 1:]) / (s - d[t])
+            return w
+        for t in range(size - 2, -1, -1):
+            w[:, t] = (v[:, t] + (upper[:, t, :, t + 1:] @ w[:, t + 1:])[:, 0]) / (s - diag[:, t])
+        return w
+
+    def _residual(self, x: np.ndarray, s: np.ndarray) -> np.ndarray:
         """``B - (sI - A) x`` in the original coordinates (columns of ``x``, one per s)."""
-        if x.ndim == 1:
-            return self._bx - s * x + self._Ac @ x
-        return (self._bx[:, None] - x * s) + (self._A @ x.real + 1j * (self._A @ x.imag))
+        ax = (self._A @ np.ascontiguousarray(x).view(float)).view(complex)  # real A times x
+        return (self._bx[:, None] - x * s) + ax
 
     def scan(self, omega) -> np.ndarray:
-        """Unrefined response at ``omega`` (rad/s): Schur-form solve only, relative error
-        up to about ``eps·||A||/|jω - λ|`` near a pole λ. For locating crossings and peaks.
+        """Unrefined response at ``omega`` (rad/s): block-form solve only, relative error
+        up to about ``eps·||A||/|jω - λ|`` near a pole λ (and absolute error of rounding
+        size ``eps·|C||B|/ω`` in the roll-off). For locating crossings and peaks.
 
         Parameters
         ----------
@@ -150,27 +247,75 @@ class SisoResponse:
             ``G(jω)`` (output units per input unit), the shape of ``omega``.
         """
         omega = np.asarray(omega, dtype=float)
-        s = 1j * omega.ravel()
-        x = self._triangular(np.broadcast_to(self._b[:, None], (self._b.size, s.size)), s)
-        return (self._c @ x + self._d).reshape(omega.shape)
+        w = omega.ravel()
+        out = np.empty(w.size, dtype=complex)
+        # Partial fractions over the 1×1 blocks in real arithmetic: with jω - λ = -α + jδ
+        # and residue r = p + jq, r / (jω - λ) = ((qδ - pα) - j(pδ + qα)) / (α² + δ²).
+        p, q, alpha = self._residues.real, self._residues.imag, self._lam.real
+        weights = np.block([[q, -p * alpha[:, 0]], [-p, -q * alpha[:, 0]]])
+        n1 = p.size
+        buf = np.empty((2 * n1, min(w.size, _SCAN_CHUNK)))
+        with np.errstate(divide="ignore", invalid="ignore"):  # ω on an undamped pole: inf/nan
+            for lo in range(0, w.size, _SCAN_CHUNK):
+                chunk = w[lo:lo + _SCAN_CHUNK]
+                delta, inv = buf[:n1, :chunk.size], buf[n1:, :chunk.size]
+                np.subtract(chunk[None, :], self._lam.imag, out=delta)
+                np.multiply(delta, delta, out=inv)
+                inv += alpha ** 2
+                np.divide(1.0, inv, out=inv)
+                delta *= inv
+                part = weights @ buf[:, :chunk.size]
+                out.real[lo:lo + chunk.size], out.imag[lo:lo + chunk.size] = part
+            for group in self._groups:
+                lo, hi = group[0], group[0] + group[1] * group[2]
+                v = np.broadcast_to(self._b[lo:hi].reshape(group[1], group[2], 1),
+                                    (group[1], group[2], w.size))
+                out += self._c[lo:hi] @ self._group_solve(group, v, 1j * w).reshape(hi - lo, -1)
+        return (out + self._d).reshape(omega.shape)
+
+    def _refined(self, s: np.ndarray, derivatives: int = 0):
+        """Block-form solutions refined against ``A``, one column per ``s``.
+
+        Returns ``(x, dw, dG)``: the state before the last correction, the last
+        correction in block coordinates (the exact state is ``x + to_x dw``) and the
+        block-form ``d^k G/dω^k = k! (-j)^k c (sI - D)^-(k+1) b`` for k = 1..``derivatives``
+        (the first of those solves shares the first correction's).
+        """
+        k = s.size
+        d_values = []
+        with np.errstate(divide="ignore", invalid="ignore"):  # s on a pole: inf/nan
+            w = self._block_solve(np.broadcast_to(self._b[:, None], (self._b.size, k)), s)
+            x = self._to_x @ w
+            for step in range(_REFINEMENT_MAX):
+                rhs = self._to_w @ self._residual(x, s)
+                if step == 0 and derivatives:
+                    both = self._block_solve(np.hstack((rhs, w)), np.concatenate((s, s)))
+                    dw, w = both[:, :k], both[:, k:]
+                    d_values.append(-1j * (self._c @ w))
+                    for order in range(2, derivatives + 1):
+                        w = self._block_solve(w, s)
+                        d_values.append(math.factorial(order) * (-1j) ** order * (self._c @ w))
+                else:
+                    dw = self._block_solve(rhs, s)
+                if step == _REFINEMENT_MAX - 1:
+                    break
+                # Converged when max|to_x dw| <= _REFINED max|x|; the bound
+                # max|to_x dw| <= ||to_x||_inf max|dw| usually settles it without the product.
+                x_max = _REFINED * np.max(np.abs(x), axis=0)
+                if np.all(self._to_x_norm * np.max(np.abs(dw), axis=0) <= x_max):
+                    break
+                dx = self._to_x @ dw
+                if np.all(np.max(np.abs(dx), axis=0) <= x_max):
+                    break
+                x = x + dx
+        return x, dw, d_values
 
     def __call__(self, omega) -> np.ndarray:
         """Exact response at the frequencies ``omega`` (rad/s, any shape); complex array."""
         omega = np.asarray(omega, dtype=float)
-        s = 1j * omega.ravel()
-        y = self._triangular(np.broadcast_to(self._b[:, None], (self._b.size, s.size)), s)
-        x = self._to_x @ y
-        for _ in range(_REFINEMENT_STEPS - 1):
-            x += self._to_x @ self._triangular(self._to_y @ self._residual(x, s), s)
-        # The last correction enters only the output: C (x + S Z dy) = C x + c_schur dy.
-        dy = self._triangular(self._to_y @ self._residual(x, s), s)
-        return (self._cx @ x + self._c @ dy + self._d).reshape(omega.shape)
-
-    def _solve(self, s: complex, rhs: np.ndarray) -> np.ndarray:
-        """``(sI - T)^-1 rhs`` by one LAPACK triangular solve (one frequency)."""
-        self._work[self._idx, self._idx] = s - self._diag
-        x, info = _ZTRTRS(self._work, rhs)
-        return x if info == 0 else np.full_like(rhs, complex(np.inf, 0.0))  # s is a pole
+        x, dw, _ = self._refined(1j * omega.ravel())
+        # The last correction enters only the output: C (x + to_x dw) = C x + c dw.
+        return (self._cx @ x + self._c @ dw + self._d).reshape(omega.shape)
 
     def state(self, omega: float) -> np.ndarray:
         """Exact ``(jωI - A)^-1 B`` (original coordinates) at one frequency ``omega`` (rad/s).
@@ -183,14 +328,11 @@ class SisoResponse:
         Returns
         -------
         numpy.ndarray of complex
-            The state response, length n (state units per input unit); infinite
+            The state response, length n (state units per input unit); non-finite
             entries when ``jω`` is a pole.
         """
-        s = 1j * float(omega)
-        x = self._to_x @ self._solve(s, self._b)
-        for _ in range(_REFINEMENT_STEPS):
-            x += self._to_x @ self._solve(s, self._to_y @ self._residual(x, s))
-        return x
+        x, dw, _ = self._refined(np.array([1j * float(omega)]))
+        return (x + self._to_x @ dw)[:, 0]
 
     def at(self, omega: float) -> complex:
         """Exact response at one frequency ``omega`` (rad/s).
@@ -205,29 +347,39 @@ class SisoResponse:
         complex
             ``G(jω)`` (output units per input unit).
         """
-        return complex(self._cx @ self.state(omega) + self._d)
+        return complex(self(float(omega)))
 
-    def with_slope(self, omega: float) -> tuple[complex, complex]:
+    def with_slope(self, omega, second: bool = False):
         """Exact ``G(jω)`` and its derivative ``dG/dω = -j C (jωI - A)^-2 B`` (s) at ``omega``.
 
-        The derivative comes from the Schur form alone (it only steers Newton steps).
+        The derivatives come from the block form alone (they only steer root finders).
 
         Parameters
         ----------
-        omega : float
-            Frequency (rad/s).
+        omega : float or array_like of float
+            Frequency or frequencies (rad/s), any shape.
+        second : bool, optional
+            Also return ``d²G/dω² = -2 C (jωI - A)^-3 B``.
 
         Returns
         -------
-        G : complex
-            Exact ``G(jω)`` (output units per input unit), as :meth:`at`.
-        dG : complex
-            ``dG/dω`` (output units per input unit times s), from the Schur form.
+        G : complex or numpy.ndarray of complex
+            Exact ``G(jω)`` (output units per input unit), as :meth:`at` or
+            :meth:`__call__`; an array of the shape of ``omega`` unless it is a scalar.
+        dG : complex or numpy.ndarray of complex
+            ``dG/dω`` (output units per input unit times s), from the block form, shaped
+            as ``G``.
+        d2G : complex or numpy.ndarray of complex
+            Only with ``second``: ``d²G/dω²`` (output units per input unit times s²),
+            from the block form, shaped as ``G``.
         """
-        s = 1j * float(omega)
-        y = self._solve(s, self._b)
-        dy = self._solve(s, y)
-        return self.at(omega), complex(-1j * (self._c @ dy))
+        omega_arr = np.asarray(omega, dtype=float)
+        s = 1j * omega_arr.ravel()
+        x, dw, d_values = self._refined(s, 2 if second else 1)
+        out = [self._cx @ x + self._c @ dw + self._d, *d_values]
+        if omega_arr.ndim == 0:
+            return tuple(complex(v[0]) for v in out)
+        return tuple(v.reshape(omega_arr.shape) for v in out)
 
     @property
     def pole_at_origin(self) -> bool:

@@ -6,15 +6,16 @@ loop is ``feedback(L, 1)``, ``S = 1/(1 + L)`` and ``T = L/(1 + L)``.
 :func:`loop_margins` evaluates ``L(jω)`` with :class:`design.freqresp.SisoResponse`
 on a grid that resolves every lightly damped pole and zero, reports every gain
 crossover (``|L| = 1``) and every phase crossover (``∠L = -180° mod 360°``),
-each refined by safeguarded Newton steps on the exact response
-(:meth:`design.freqresp.SisoResponse.at`, iteratively refined against the
-original matrices) to 1e-12 relative in frequency (phase crossings where
-``|L|`` is below :data:`MAGNITUDE_FLOOR` are dropped as numerically
-meaningless), and the peaks of ``|S|``, ``|T|`` and of the disk-margin function
-``|S + (σ - 1)/2|`` (Seiler, Packard & Gahinet, "An introduction to disk
-margins", IEEE CSM 2020), refined by Brent's method on their exact slope.
-Stability is decided from the eigenvalues of the closed-loop state matrix, never
-from the grid.
+each refined by safeguarded Newton steps on the exact response (iteratively
+refined against the original matrices) to 1e-12 relative in frequency or
+better (phase crossings where ``|L|`` is below :data:`MAGNITUDE_FLOOR` are
+dropped as numerically meaningless), and the peaks of ``|S|``, ``|T|`` and of
+the disk-margin function ``|S + (σ - 1)/2|`` (Seiler, Packard & Gahinet, "An
+introduction to disk margins", IEEE CSM 2020), refined by Newton steps on their
+exact slope. All crossings and peaks are refined together, one batched response
+evaluation (:meth:`design.freqresp.SisoResponse.with_slope` on an array) per
+Newton step. Stability is decided from the eigenvalues of the closed-loop state
+matrix, never from the grid.
 
 :func:`loop_at_a_time_margins` breaks one channel of a square MIMO loop at a
 time with the other channels closed.
@@ -45,6 +46,13 @@ MAGNITUDE_FLOOR = 1e-12
 #: Newton refinement of crossings: relative step at convergence, and the step budget.
 _NEWTON_RTOL = 1e-13
 _NEWTON_MAX = 12
+#: Newton refinement of the extrema of tangency dips and of the peaks: relative step at
+#: convergence (the tolerances of the bounded searches they replace; the error is far below).
+_EXTREMUM_RTOL = 1e-12
+_PEAK_RTOL = 1e-10
+#: Newton refinement of crossings: converged when the predicted relative error of the
+#: next point (quadratic convergence, from the curvature) is below this.
+_NEWTON_PREDICTED = 1e-16
 #: Grid values below this are at the rounding level of the unrefined scan.
 _SCAN_NOISE = 1e-8
 
@@ -373,149 +381,294 @@ def _bracketed_root(fun, a: float, b: float) -> float | None:
     return float(scipy.optimize.brentq(fun, a, b, **_BRENT))
 
 
-def _newton_root(fun, slope_fun, a: float, b: float, fa: float, fb: float) -> float | None:
-    """Root of ``fun`` in the bracket [a, b] (``fa``, ``fb`` its values, opposite signs).
+def _scalar(fun_slope, kind: int):
+    """The value part of a vectorised ``fun_slope(w, kind)`` as a function of one ω."""
+    return lambda w: float(fun_slope(np.array([w]), np.array([kind]))[0][0])
 
-    Newton steps on the exact values with the slope from ``slope_fun`` (returns
-    ``(value, slope)``), kept inside the shrinking bracket (bisection when a step
-    leaves it), from the secant point of the bracket. Converged when a step is
-    below 1e-13 relative (quadratic convergence: the error is far below it). Falls
-    back to Brent's method on exact end values after :data:`_NEWTON_MAX` steps;
-    None when those do not change sign (a grid sign change of rounding size).
+
+def _newton_roots(fun, a, b, fa, fb, kind, rtol=_NEWTON_RTOL) -> np.ndarray:
+    """Roots of ``f`` in the brackets [a_i, b_i] (``fa``, ``fb`` its values, opposite signs).
+
+    ``fun(w, kind)`` maps arrays of ω and of function labels to the arrays ``(f,
+    df/dω, d²f/dω²)`` (the last NaN where unknown); all brackets (label ``kind[i]``)
+    are refined together, each by Newton steps on the exact values, kept inside its
+    shrinking bracket (bisection when a step leaves it), from the secant point of the
+    bracket. A bracket has converged when its step is below ``rtol`` relative (per
+    bracket or one for all; quadratic convergence: the error is far below it), or,
+    where ``d²f`` is known and the step is below 1e-7 relative (the quadratic regime),
+    when the Newton error estimate ``|d²f / (2 df)| step²`` of the new point is below
+    :data:`_NEWTON_PREDICTED` relative. Brackets not converged after
+    :data:`_NEWTON_MAX` steps fall back to Brent's method on exact end values, and
+    give no root (NaN) when those do not change sign (a grid sign change of rounding
+    size). Returns one entry per bracket.
     """
+    a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
+    rtol = np.broadcast_to(rtol, a.shape)
     x = a - fa * (b - a) / (fb - fa)
+    roots = np.full(a.size, np.nan)
+    todo = np.arange(a.size)
     for _ in range(_NEWTON_MAX):
-        f, df = slope_fun(x)
-        if f == 0.0:
-            return float(x)
-        if (f > 0) == (fa > 0):
-            a, fa = x, f
-        else:
-            b, fb = x, f
-        step = f / df if df != 0 and math.isfinite(df) else math.inf
-        if abs(step) <= _NEWTON_RTOL * abs(x):
-            return float(x - step)
-        x = x - step if a < x - step < b else 0.5 * (a + b)
-    return _bracketed_root(fun, a, b)
+        if not todo.size:
+            break
+        xt = x[todo]
+        f, df, d2f = fun(xt, kind[todo])
+        zero = f == 0.0
+        roots[todo[zero]] = xt[zero]
+        low = (f > 0) == (fa[todo] > 0)
+        a[todo[low]], fa[todo[low]] = xt[low], f[low]
+        b[todo[~low]], fb[todo[~low]] = xt[~low], f[~low]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where((df != 0) & np.isfinite(df), f / df, np.inf)
+            predicted = np.abs(0.5 * d2f / df) * step ** 2
+        new = xt - step
+        done = ((np.abs(step) <= rtol[todo] * np.abs(xt))
+                | ((np.abs(step) <= 1e-7 * np.abs(xt))
+                   & (predicted <= _NEWTON_PREDICTED * np.abs(xt)))) & ~zero
+        roots[todo[done]] = new[done]
+        inside = (a[todo] < new) & (new < b[todo])
+        x[todo] = np.where(inside, new, 0.5 * (a[todo] + b[todo]))
+        todo = todo[~(zero | done)]
+    for i in todo:
+        r = _bracketed_root(_scalar(fun, kind[i]), a[i], b[i])
+        roots[i] = np.nan if r is None else r
+    return roots
 
 
-def _refined_roots(fun, slope_fun, grid: np.ndarray, values: np.ndarray,
-                   candidates: np.ndarray):
-    """Refined roots of ``fun`` (``values`` = fun on ``grid`` from the unrefined scan).
+def _sign_changes(grid: np.ndarray, values: np.ndarray, candidates: np.ndarray):
+    """Grid brackets of roots and tangency dips of one function sampled on ``grid``.
 
-    Each grid interval where ``values`` changes sign and one end is a
-    ``candidates`` point gives one root, refined by
-    :func:`_newton_root` on the exact response; a sign change with an end value
-    below 1e-8 (rounding size for the scan) is first confirmed by exact end values. A
-    ``candidates`` grid point where ``|values|`` has a local minimum below
-    :data:`_TANGENCY_BAND` without a sign change is checked for a pair of
-    roots between its neighbours (a near-tangency narrower than the grid step):
-    ``fun`` is extremised there and, if it changes sign, both roots are refined.
+    Returns ``(i, dips)``: the grid intervals ``[i, i + 1]`` where ``values``
+    changes sign and one end is a ``candidates`` point, and the ``candidates`` grid
+    points where ``|values|`` has a local minimum below :data:`_TANGENCY_BAND`
+    without a sign change on either side (a pair of roots may hide between its
+    neighbours, a near-tangency narrower than the grid step).
     """
     positive = values > 0
     flips = positive[:-1] != positive[1:]
-    roots = []
-    for i in np.flatnonzero(flips & (candidates[:-1] | candidates[1:])):
-        a, b, fa, fb = grid[i], grid[i + 1], values[i], values[i + 1]
-        if min(abs(fa), abs(fb)) < _SCAN_NOISE:
-            fa, fb = fun(a), fun(b)
-            if fa * fb > 0:
-                continue
-            if fa == 0.0:
-                roots.append(float(a))
-                continue
-        if (r := _newton_root(fun, slope_fun, a, b, fa, fb)) is not None:
-            roots.append(r)
     mag = np.abs(values)
     dip = np.zeros(grid.size, dtype=bool)
     dip[1:-1] = ((mag[1:-1] <= mag[:-2]) & (mag[1:-1] <= mag[2:]) & ~flips[:-1] & ~flips[1:]
                  & (mag[1:-1] < _TANGENCY_BAND))
-    for i in np.flatnonzero(dip & candidates):
-        sign = 1.0 if positive[i] else -1.0
-        res = scipy.optimize.minimize_scalar(lambda w, sign=sign: sign * fun(w), method="bounded",
-                                             bounds=(grid[i - 1], grid[i + 1]),
-                                             options={"xatol": 1e-12 * grid[i]})
-        if res.fun < 0:
-            roots += [r for r in (_bracketed_root(fun, grid[i - 1], res.x),
-                                  _bracketed_root(fun, res.x, grid[i + 1])) if r is not None]
-    return roots
+    return (np.flatnonzero(flips & (candidates[:-1] | candidates[1:])),
+            np.flatnonzero(dip & candidates))
 
 
-def _crossings(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray) -> list[Crossing]:
-    """Gain and phase crossings refined on the exact response; phase crossings with
-    ``|L|`` below :data:`MAGNITUDE_FLOOR` are dropped as numerically meaningless."""
+def _distinct_neighbours(values: np.ndarray, i: int) -> tuple[int, int]:
+    """The nearest grid indices below and above ``i`` (clamped to the grid) whose
+    ``values`` differ from ``values[i]`` by more than the scan's rounding
+    (:data:`_SCAN_NOISE` relative): points of a tight cluster that the scan cannot
+    order do not bound a peak."""
+    lo, hi = max(i - 1, 0), min(i + 1, values.size - 1)
+    while lo > 0 and abs(values[lo] - values[i]) <= _SCAN_NOISE * values[i]:
+        lo -= 1
+    while hi < values.size - 1 and abs(values[hi] - values[i]) <= _SCAN_NOISE * values[i]:
+        hi += 1
+    return lo, hi
+
+
+class _LoopFunctions:
+    """The functions of ω whose roots :func:`loop_margins` refines, by integer label.
+
+    Label 0: ``log|L|`` (gain crossings); 1: ``sin∠L`` (phase crossings); 2 and 3:
+    the slopes of those (extrema of tangency dips); ``4 + k``: the slope of
+    ``log|h_k(L)|`` for the k-th ``(h, dh, d2h)`` of ``gains`` (peaks). Calling with
+    arrays of ω and labels gives the exact values and their ω-derivatives from one
+    batched :meth:`design.freqresp.SisoResponse.with_slope`, using
+    ``(log L)' = L'/L`` and ``(log L)'' = L''/L - (L'/L)²``.
+    """
+
+    def __init__(self, resp: SisoResponse, gains):
+        self.resp = resp
+        self.gains = gains
+
+    def __call__(self, w: np.ndarray, label: np.ndarray):
+        """``(f, df/dω, d²f/dω²)`` of function ``label[i]`` at ``w[i]`` (the last NaN
+        for labels 2 and up)."""
+        return self.evaluate(w, label)[:3]
+
+    def evaluate(self, w: np.ndarray, label: np.ndarray):
+        """``(f, df/dω, d²f/dω², L)``, as :meth:`__call__`, with the exact ``L(jω)``."""
+        value, d1, d2 = self.resp.with_slope(w, second=True)
+        # The derivatives of log|L| and sin∠L (labels 0-3), for every point at once.
+        size = np.abs(value)
+        nonzero = size > 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r1 = d1 / value
+            r2 = d2 / value - r1 * r1
+            size_1 = np.where(nonzero, size, 1.0)
+            cos, sin = value.real / size_1, value.imag / size_1
+            log_mag = np.log(size)
+        sine = [np.where(nonzero, v, 0.0) for v in
+                (sin, cos * r1.imag, cos * r2.imag - sin * r1.imag ** 2)]
+        chain = [log_mag, r1.real, r2.real, np.full(w.size, np.nan)]
+        f = np.choose(np.minimum(label, 4), [chain[0], sine[0], chain[1], sine[1], chain[3]])
+        df = np.choose(np.minimum(label, 4), [chain[1], sine[1], chain[2], sine[2], chain[3]])
+        d2f = np.choose(np.minimum(label, 2), [chain[2], sine[2], chain[3]])
+        for k, (h, dh, d2h) in enumerate(self.gains):
+            sel = label == 4 + k
+            if sel.any():
+                v, v1, v2 = value[sel], d1[sel], d2[sel]
+                hv = h(v)
+                q1 = dh(v) * v1 / hv
+                f[sel] = q1.real
+                df[sel] = ((d2h(v) * v1 ** 2 + dh(v) * v2) / hv - q1 ** 2).real
+        return f, df, d2f, value
+
+    @staticmethod
+    def value(label: int, v: np.ndarray) -> np.ndarray:
+        """Function 0 (``log|L|``) or 1 (``sin∠L``) from exact values ``v`` of L."""
+        size = np.abs(v)
+        if label == 0:
+            with np.errstate(divide="ignore"):
+                return np.log(size)
+        return np.where(size > 0, v.imag / np.where(size > 0, size, 1.0), 0.0)
+
+
+def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
+    """Every crossing and the peak of each of ``gains``, all refined together.
+
+    Crossings (:func:`_sign_changes` of ``log|L|`` and of ``sin∠L`` where ``Re L < 0``
+    and ``|L| >= MAGNITUDE_FLOOR`` on the scan ``Lw``) are refined by
+    :func:`_newton_roots` on the exact response; a sign change with an end value
+    below 1e-8 (rounding size for the scan) is first confirmed by exact end values.
+    A tangency dip is extremised (Newton on the slope of its function where that
+    changes sign between the dip's neighbours and Newton finds a root, else bounded
+    scalar minimisation to 1e-12 relative) and, if the function changes sign there,
+    both roots are refined.
+    The peak of ``|h(L(jω))|`` for each ``(h, dh, d2h)`` of ``gains`` (``dh``, ``d2h``
+    the derivatives of ``h`` in L) starts from the grid's local maxima within
+    :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with neighbours
+    ``lo < ω_i < hi`` (the nearest with scan values distinguishable from its own,
+    :func:`_distinct_neighbours`) is refined at the root of the exact slope of ``log|h|`` when it
+    changes sign over ``[lo, hi]`` and Newton finds that root, else by bounded scalar
+    maximisation (to 1e-10 relative in ω). The roots of crossings, dips and peaks
+    share every batched evaluation (:class:`_LoopFunctions`).
+
+    Returns ``(crossings, peaks)``: the gain and phase crossings as
+    ``(kind, ω, L(jω))`` and one :class:`Peak` per gain.
+    """
+    fun = _LoopFunctions(resp, gains)
     mag = np.abs(Lw)
-
-    def log_mag(w):
-        return math.log(abs(resp.at(w)))
-
-    def log_mag_slope(w):
-        value, slope = resp.with_slope(w)
-        return math.log(abs(value)), (slope / value).real
-
-    gains = _refined_roots(log_mag, log_mag_slope, grid, np.log(mag),
-                           np.ones(grid.size, dtype=bool))
-    out = [_crossing("gain", w, resp.at(w)) for w in gains]
-
-    def sin_phase(w):
-        value = resp.at(w)
-        return value.imag / abs(value) if value != 0 else 0.0
-
-    def sin_phase_slope(w):
-        value, slope = resp.with_slope(w)
-        if value == 0:
-            return 0.0, 0.0
-        return value.imag / abs(value), value.real / abs(value) * (slope / value).imag
-
     with np.errstate(invalid="ignore", divide="ignore"):
         sines = np.where(mag > 0, Lw.imag / np.where(mag > 0, mag, 1.0), 0.0)
-    meaningful = mag >= MAGNITUDE_FLOOR
-    for w in _refined_roots(sin_phase, sin_phase_slope, grid, sines,
-                            (Lw.real < 0) & meaningful):
-        value = resp.at(w)
-        if (value.real < 0 and abs(value.imag) <= 1e-6 * abs(value)  # not a jω pole or 0°
-                and abs(value) >= MAGNITUDE_FLOOR):
-            out.append(_crossing("phase", w, value))
+        problems = [(np.log(mag), np.ones(grid.size, dtype=bool)),
+                    (sines, (Lw.real < 0) & (mag >= MAGNITUDE_FLOOR))]
+    brackets, dips = zip(*(_sign_changes(grid, v, c) for v, c in problems), strict=True)
+    kind = np.concatenate([np.full(i.size, k) for k, i in enumerate(brackets)])
+    fa = np.concatenate([problems[k][0][i] for k, i in enumerate(brackets)])
+    fb = np.concatenate([problems[k][0][i + 1] for k, i in enumerate(brackets)])
+    a, b = grid[np.concatenate(brackets)], grid[np.concatenate(brackets) + 1]
+    d_kind = np.concatenate([np.full(d.size, k) for k, d in enumerate(dips)])
+    sign = np.concatenate([np.where(problems[k][0][d] > 0, 1.0, -1.0) for k, d in enumerate(dips)])
+    dips = np.concatenate(dips)
+    d_lo, d_hi = grid[dips - 1], grid[dips + 1]
+    # Peak candidates: local maxima near the grid maximum (filtered on the exact maximum).
+    h_grid = [np.abs(h(Lw)) for h, _, _ in gains]
+    w_max = np.array([grid[np.argmax(v)] for v in h_grid])
+    which, at = [], []
+    for k, values in enumerate(h_grid):
+        padded = np.concatenate(([-np.inf], values, [-np.inf]))
+        local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
+        local = local[values[local] >= _PEAK_CANDIDATE_RATIO * 0.999 * values.max()]  # superset
+        which.append(np.full(local.size, k))
+        at.append(local)
+    which, at = np.concatenate(which), np.concatenate(at)
+    bounds = [_distinct_neighbours(h_grid[k], i) for k, i in zip(which, at, strict=True)]
+    p_lo, p_hi = (grid[np.array(v, dtype=int)] for v in (zip(*bounds, strict=True)
+                                                          if bounds else ([], [])))
+
+    # One exact evaluation: noisy bracket ends, dip neighbours, peak neighbours, maxima.
+    noisy = np.flatnonzero(np.minimum(np.abs(fa), np.abs(fb)) < _SCAN_NOISE)
+    w1 = np.concatenate((a[noisy], b[noisy], d_lo, d_hi, p_lo, p_hi, w_max))
+    l1 = np.concatenate((kind[noisy], kind[noisy], d_kind, d_kind, which + 4, which + 4,
+                         np.zeros(w_max.size, dtype=int)))
+    f1, s1, _, L1 = fun.evaluate(w1, l1)
+    ends = np.cumsum([2 * noisy.size, 2 * dips.size, 2 * at.size])
+    f_noisy, f_dip, s_peak, _ = np.split(f1, ends)
+    s_dip = np.split(s1, ends)[1]
+    fa[noisy], fb[noisy] = np.split(f_noisy, 2)
+    (f_lo, f_hi), (s_lo, s_hi) = np.split(f_dip, 2), np.split(s_dip, 2)
+    ps_lo, ps_hi = np.split(s_peak, 2)
+    best = [Peak(float(abs(g[0](v))), float(w))
+            for g, w, v in zip(gains, w_max, L1[ends[-1]:], strict=True)]
+    cand = np.array([abs(h_grid[k][i]) >= _PEAK_CANDIDATE_RATIO * best[k].value
+                     for k, i in zip(which, at, strict=True)], dtype=bool)
+    at_a = np.zeros(a.size, dtype=bool)
+    at_a[noisy] = fa[noisy] == 0.0
+    keep = np.ones(a.size, dtype=bool)
+    keep[noisy] = ~((fa[noisy] * fb[noisy] > 0) | at_a[noisy])
+    valley = (sign * s_lo < 0) & (sign * s_hi > 0)
+    brk = cand & (p_lo < p_hi) & (ps_lo > 0) & (ps_hi < 0)
+
+    # One batched Newton iteration over crossings, dip extrema and peaks.
+    n_cross, n_valley = int(keep.sum()), int(valley.sum())
+    roots = _newton_roots(fun, *(np.concatenate(v) for v in (
+        (a[keep], d_lo[valley], p_lo[brk]), (b[keep], d_hi[valley], p_hi[brk]),
+        (fa[keep], s_lo[valley], ps_lo[brk]), (fb[keep], s_hi[valley], ps_hi[brk]),
+        (kind[keep], d_kind[valley] + 2, which[brk] + 4))),
+        rtol=np.repeat([_NEWTON_RTOL, _EXTREMUM_RTOL, _PEAK_RTOL], [n_cross, n_valley, brk.sum()]))
+    w_cross, w_valley, w_brk = np.split(roots, [n_cross, n_cross + n_valley])
+    k_cross = kind[keep]
+    w_ext = np.empty(dips.size)
+    w_ext[valley] = w_valley
+    for j in np.flatnonzero(np.isnan(w_ext) | ~valley):  # unbracketed, or slope at noise level
+        f = _scalar(fun, d_kind[j])
+        w_ext[j] = scipy.optimize.minimize_scalar(
+            lambda w, sg=sign[j], f=f: sg * f(w), method="bounded", bounds=(d_lo[j], d_hi[j]),
+            options={"xatol": 1e-12 * grid[dips[j]]}).x
+    w_peak = np.full(at.size, np.nan)
+    w_peak[brk] = w_brk
+    brk &= ~np.isnan(w_peak)  # a slope at noise level gets the bounded search instead
+    peak_values = np.full(at.size, -np.inf)
+    for j in np.flatnonzero(cand & ~brk):
+        h = gains[which[j]][0]
+        res = scipy.optimize.minimize_scalar(lambda w, h=h: -abs(h(resp.at(w))),
+                                             bounds=(p_lo[j], p_hi[j]), method="bounded",
+                                             options={"xatol": 1e-10 * grid[at[j]]})
+        w_peak[j], peak_values[j] = float(res.x), float(-res.fun)
+
+    # One exact evaluation at the roots, the dip extrema and the refined peaks.
+    found = ~np.isnan(w_cross)
+    w_cross, k_cross = np.concatenate((w_cross[found], a[at_a])), np.concatenate(
+        (k_cross[found], kind[at_a]))
+    L_all = resp(np.concatenate((w_cross, w_ext, w_peak[brk])))
+    L_cross, L_ext, L_peak = np.split(L_all, [w_cross.size, w_cross.size + dips.size])
+    peak_values[brk] = [abs(gains[k][0](v)) for k, v in zip(which[brk], L_peak, strict=True)]
+    for k, w, peak in zip(which, w_peak, peak_values, strict=True):
+        if peak > best[k].value:
+            best[k] = Peak(float(peak), float(w))
+    f_ext = np.array([fun.value(k, np.array([v]))[0] for k, v in zip(d_kind, L_ext,
+                                                                     strict=True)])
+    pair = sign * f_ext < 0
+    ok_lo, ok_hi = pair & (f_lo * f_ext < 0), pair & (f_hi * f_ext < 0)
+    if ok_lo.any() or ok_hi.any():  # hidden pairs of roots beside the dip extrema
+        k_pair = np.concatenate((d_kind[ok_lo], d_kind[ok_hi]))
+        w_pair = _newton_roots(fun, *(np.concatenate(v) for v in (
+            (d_lo[ok_lo], w_ext[ok_hi]), (w_ext[ok_lo], d_hi[ok_hi]),
+            (f_lo[ok_lo], f_ext[ok_hi]), (f_ext[ok_lo], f_hi[ok_hi]))), k_pair)
+        found = ~np.isnan(w_pair)
+        w_cross = np.concatenate((w_cross, w_pair[found]))
+        k_cross = np.concatenate((k_cross, k_pair[found]))
+        L_cross = np.concatenate((L_cross, resp(w_pair[found])))
+    crossings = [("gain" if k == 0 else "phase", w, v)
+                 for k, w, v in zip(k_cross, w_cross, L_cross, strict=True)]
+    return crossings, best
+
+
+def _crossings(resp: SisoResponse, refined) -> list[Crossing]:
+    """:class:`Crossing` objects from the refined ``(kind, ω, L)``, by frequency; phase
+    crossings with ``|L|`` below :data:`MAGNITUDE_FLOOR` are dropped as meaningless."""
+    out = []
+    for kind, w, value in refined:
+        if kind == "gain" or (value.real < 0 and abs(value.imag) <= 1e-6 * abs(value)
+                              and abs(value) >= MAGNITUDE_FLOOR):  # not a jω pole or 0°
+            out.append(_crossing(kind, w, value))
     # The Nyquist curve also meets the real axis at ω = 0 (no pole there) and ω = ∞.
-    if not resp.pole_at_origin and resp.at(0.0).real < 0:
-        out.append(_crossing("phase", 0.0, resp.at(0.0).real))
+    if not resp.pole_at_origin and (static := resp.at(0.0).real) < 0:
+        out.append(_crossing("phase", 0.0, static))
     if resp.feedthrough < 0 and abs(resp.feedthrough) >= MAGNITUDE_FLOOR:
         out.append(_crossing("phase", math.inf, resp.feedthrough))
     return sorted(out, key=lambda c: (c.freq_rad_s, c.kind))
-
-
-def _peak(resp: SisoResponse, h, dh, grid: np.ndarray, Lw: np.ndarray) -> Peak:
-    """Refined maximum over ω of ``|h(L(jω))|``, started from the grid's local maxima.
-
-    ``dh`` is the derivative of ``h`` in L. A grid maximum with neighbours
-    ``lo < ω_i < hi`` is refined by Brent's method on the exact slope
-    ``d|h|/dω = Re(conj(h) h'(L) dL/dω)/|h|`` (to 1e-10 relative in ω) when the
-    slope changes sign over ``[lo, hi]``, else by bounded scalar maximisation.
-    """
-    values = np.abs(h(Lw))
-    padded = np.concatenate(([-np.inf], values, [-np.inf]))
-    local = np.flatnonzero((values >= padded[:-2]) & (values >= padded[2:]))
-    w_max = float(grid[np.argmax(values)])
-    best = Peak(float(abs(h(resp.at(w_max)))), w_max)
-
-    def slope(w):
-        value, d_value = resp.with_slope(w)
-        hv = h(value)
-        return (np.conj(hv) * dh(value) * d_value).real / abs(hv)
-
-    for i in local[values[local] >= _PEAK_CANDIDATE_RATIO * best.value]:
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        if lo < hi and slope(lo) > 0 > slope(hi):
-            w = scipy.optimize.brentq(slope, lo, hi, xtol=1e-10 * grid[i], rtol=1e-12)
-            peak = float(abs(h(resp.at(w))))
-        else:
-            res = scipy.optimize.minimize_scalar(lambda w: -abs(h(resp.at(w))), bounds=(lo, hi),
-                                                 method="bounded",
-                                                 options={"xatol": 1e-10 * grid[i]})
-            w, peak = float(res.x), float(-res.fun)
-        if peak > best.value:
-            best = Peak(peak, float(w))
-    return best
 
 
 def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
@@ -577,18 +730,24 @@ def loop_margins(L, omega=None, *, n_rigid: int = 0, skew: float = 0.0,
         grid = grid[grid > 0]
     Lw = resp.scan(grid)
     shift = (skew - 1) / 2
+
     def sensitivity_slope(v):
         return -1 / (1 + v) ** 2
 
-    disk_peak = _peak(resp, lambda v: 1 / (1 + v) + shift, sensitivity_slope, grid, Lw)
+    def sensitivity_curvature(v):
+        return 2 / (1 + v) ** 3
+
+    refined, (disk_peak, ms, mt) = _refine(
+        resp, grid, Lw,
+        [(lambda v: 1 / (1 + v) + shift, sensitivity_slope, sensitivity_curvature),
+         (lambda v: 1 / (1 + v), sensitivity_slope, sensitivity_curvature),
+         (lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2, lambda v: -2 / (1 + v) ** 3)])
     disk = DiskMargin.from_alpha(1 / disk_peak.value if stable else 0.0, skew,
                                  disk_peak.freq_rad_s)
     return LoopMargins(
         stable=bool(stable), closed_loop_abscissa=abscissa,
-        crossings=tuple(_crossings(resp, grid, Lw)),
-        ms=_peak(resp, lambda v: 1 / (1 + v), sensitivity_slope, grid, Lw),
-        mt=_peak(resp, lambda v: v / (1 + v), lambda v: 1 / (1 + v) ** 2, grid, Lw),
-        disk=disk, n_grid=int(grid.size))
+        crossings=tuple(_crossings(resp, refined)), ms=ms, mt=mt, disk=disk,
+        n_grid=int(grid.size))
 
 
 def loop_at_a_time_margins(L, omega=None, **kwargs) -> dict[str, LoopMargins]:
