@@ -155,7 +155,9 @@ def test_cache_hits_skip_the_study_and_misses_on_change(tmp_path, monkeypatch, f
     assert changed.result is None and "cache should have answered" in changed.error
 
 
+@pytest.mark.slow
 def test_every_table_caption_names_units(outcomes):
+    """Runs every study (4.5 min of one worker), like the test above: in make test-slow."""
     for o in outcomes.values():
         for caption, _ in o.result.tables.values():
             assert "(" in caption, f"{o.name}: caption without units: {caption}"
