@@ -296,11 +296,13 @@ class Margins:
 def _grid_margins(L, n_rigid: int, n_log: int = 300) -> tuple[float, float, float]:
     """Two-sided gain margin (dB), phase margin (deg) and balanced disk alpha of a SISO loop.
 
-    The search's fast path: ``L(jw)`` on :meth:`SisoResponse.default_grid`
-    with ``n_log`` log points (clustered at every lightly damped root), gain
+    The search's fast path: ``L(jw)`` by the unrefined :meth:`SisoResponse.scan`
+    (relative error near 1e-10, far below that of the interpolation) on
+    :meth:`SisoResponse.default_grid` with ``n_log`` log points (clustered at
+    every lightly damped root), gain
     and phase crossovers interpolated linearly in log w between grid points,
     the disk margin from the largest grid values of ``|S - 1/2|``, refined by
-    bounded scalar optimisation. The reported margins are :func:`loop_margins`' (exact
+    batched zooming (:func:`_zoomed_peak`). The reported margins are :func:`loop_margins`' (exact
     crossings); the search re-checks its answer with them.
     """
     from arcsec.design.freqresp import SisoResponse, siso_abcd
@@ -314,7 +316,7 @@ def _grid_margins(L, n_rigid: int, n_log: int = 300) -> tuple[float, float, floa
         return -math.inf, 0.0, 0.0
     resp = SisoResponse((A, B, C, D))
     w = resp.default_grid(cl_poles, n_log=n_log)
-    Lw = resp(w)
+    Lw = resp.scan(w)
     mag = np.abs(Lw)
     logm = np.log(np.where(mag > 0, mag, np.finfo(float).tiny))
     pm = math.inf
@@ -334,14 +336,32 @@ def _grid_margins(L, n_rigid: int, n_log: int = 300) -> tuple[float, float, floa
         db = -20 * math.log10(-resp.at(0.0).real)
         up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
     disk = np.abs(1.0 / (1.0 + Lw) - 0.5)
-    peak = float(disk.max())
-    for i in np.argsort(disk)[::-1][:3]:
-        lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
-        res = scipy.optimize.minimize_scalar(
-            lambda x: -abs(1.0 / (1.0 + resp.at(x)) - 0.5), bounds=(lo, hi), method="bounded",
-            options={"xatol": 1e-7 * w[i]})
-        peak = max(peak, -float(res.fun))
-    return min(up, down), pm, 1.0 / peak
+    top = np.argsort(disk)[::-1][:3]
+    brackets = np.array([(w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]) for i in top])
+    return min(up, down), pm, 1.0 / max(float(disk.max()), _zoomed_peak(resp, brackets))
+
+
+#: Points per bracket and zoom levels of :func:`_zoomed_peak`: each level narrows a bracket
+#: 16-fold, so four levels leave 1/65536 of it (a peak value good to about 1e-10).
+_ZOOM_POINTS, _ZOOM_LEVELS = 33, 4
+
+
+def _zoomed_peak(resp, brackets: np.ndarray) -> float:
+    """Largest ``|S(jw) - 1/2|`` in the ``(lo, hi)`` frequency brackets (rad/s), by
+    repeated zooming: each level evaluates every bracket on :data:`_ZOOM_POINTS` points in
+    one batched scan and keeps the two grid steps around its largest value."""
+    peak = 0.0
+    steps = np.linspace(0.0, 1.0, _ZOOM_POINTS)
+    for _ in range(_ZOOM_LEVELS):
+        lo, width = brackets[:, :1], brackets[:, 1:] - brackets[:, :1]
+        grid = lo + width * steps
+        values = np.abs(1.0 / (1.0 + resp.scan(grid)) - 0.5)
+        peak = max(peak, float(values.max()))
+        best = np.argmax(values, axis=1)[:, None]
+        h = width / (_ZOOM_POINTS - 1)
+        brackets = np.hstack([np.maximum(lo, lo + (best - 1) * h),
+                              np.minimum(lo + width, lo + (best + 1) * h)])
+    return peak
 
 
 def margins_of(plant: control.StateSpace, loop: PointingLoop,
@@ -543,8 +563,6 @@ def _threshold(ev: Callable[[float], Evaluation], problem: SizingProblem, lo: fl
     the bracket) then shrinks the bracket, and geometric bisection finishes it
     to the relative width ``problem.rtol`` if Brent's last samples did not.
     """
-    import scipy.optimize
-
     samples, seen = [], {}
 
     def run(x):
