@@ -217,7 +217,7 @@ def parse_number_list(text: str, nested: bool = True) -> list:
     if inner.startswith("["):
         if not nested:
             raise QuantityTextError("lists nest one level at most")
-        rows = _top_level_items(inner)
+        rows = top_level_items(inner)
         if len(rows) > MAX_LIST_ITEMS:
             raise QuantityTextError(f"list of {len(rows)} rows is too long (at most "
                                     f"{MAX_LIST_ITEMS})")
@@ -233,13 +233,31 @@ def parse_number_list(text: str, nested: bool = True) -> list:
     return [parse_number(x) for x in items]
 
 
-def _top_level_items(text: str) -> list[str]:
-    """``"[1, 2], [3, 4]"`` -> ``["[1, 2]", "[3, 4]"]`` (split at commas outside brackets)."""
+def top_level_items(text: str, pairs: str = "[]") -> list[str]:
+    """``"[1, 2], [3, 4]"`` -> ``["[1, 2]", "[3, 4]"]``: split at commas outside brackets.
+
+    Parameters
+    ----------
+    text : str
+        Comma-separated items; a trailing comma adds no item.
+    pairs : str, optional
+        Opening and closing brackets, alternating (``"[]"``, or ``"()[]"`` for both kinds).
+
+    Returns
+    -------
+    list of str
+        The items, unstripped.
+
+    Raises
+    ------
+    QuantityTextError
+        If a closing bracket has no opening one.
+    """
     items, depth, start = [], 0, 0
     for i, ch in enumerate(text):
-        depth += {"[": 1, "]": -1}.get(ch, 0)
+        depth += _depth_step(ch, pairs)
         if depth < 0:
-            raise QuantityTextError(f"unmatched ']' in {text[:40]!r}")
+            raise QuantityTextError(f"unmatched '{ch}' in {text[:40]!r}")
         if ch == "," and depth == 0:
             items.append(text[start:i])
             start = i + 1
@@ -249,14 +267,32 @@ def _top_level_items(text: str) -> list[str]:
     return items
 
 
-def _closing_bracket(text: str) -> int:
-    """Index of the ``]`` that closes the ``[`` at ``text[0]``, or -1."""
+def closing_bracket(text: str, pairs: str = "[]") -> int:
+    """Index of the bracket that closes the one at ``text[0]``, or -1 when none does.
+
+    Parameters
+    ----------
+    text : str
+        Text that starts with an opening bracket of ``pairs``.
+    pairs : str, optional
+        Opening and closing brackets, alternating, as :func:`top_level_items`.
+
+    Returns
+    -------
+    int
+        The index, or -1.
+    """
     depth = 0
     for i, ch in enumerate(text):
-        depth += {"[": 1, "]": -1}.get(ch, 0)
+        depth += _depth_step(ch, pairs)
         if depth == 0:
             return i
     return -1
+
+
+def _depth_step(ch: str, pairs: str) -> int:
+    """+1 for an opening bracket of ``pairs``, -1 for a closing one, else 0."""
+    return (ch in pairs[0::2]) - (ch in pairs[1::2])
 
 
 @functools.lru_cache(maxsize=1024)
@@ -405,7 +441,7 @@ def parse_quantity_text(text: str) -> tuple[str, str]:
         raise QuantityTextError(f"value text of {len(text)} characters is too long "
                                 f"(at most {MAX_TEXT_CHARS})")
     if text.startswith("["):
-        close = _closing_bracket(text)
+        close = closing_bracket(text)
         if close < 0:
             raise QuantityTextError(f"unclosed '[' in {text[:40]!r}")
         return text[: close + 1], text[close + 1 :].strip()

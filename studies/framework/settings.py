@@ -30,7 +30,12 @@ import typing
 from dataclasses import dataclass
 
 from arcsec.plants.params import ParamError
-from arcsec.plants.units import QuantityTextError, parse_number
+from arcsec.plants.units import (
+    QuantityTextError,
+    closing_bracket,
+    parse_number,
+    top_level_items,
+)
 
 #: Longest setting text read.
 MAX_SETTING_CHARS = 4096
@@ -232,37 +237,19 @@ def _parse_item(annotation, text: str, rng: Range | None):
     return value
 
 
-def _closing(text: str) -> int:
-    """Index of the bracket that closes ``text[0]``, or -1 when it is never closed."""
-    depth = 0
-    for i, ch in enumerate(text):
-        depth += (ch in "([") - (ch in ")]")
-        if depth == 0:
-            return i
-    return -1
-
-
-def _items(text: str) -> list[str]:
-    """``text`` split at the commas outside brackets, so an item may hold ``(1 Hz, 3.2 cm)``."""
-    items, depth, start = [], 0, 0
-    for i, ch in enumerate(text):
-        depth += (ch in "([") - (ch in ")]")
-        if ch == "," and depth == 0:
-            items.append(text[start:i].strip())
-            start = i + 1
-    return items + [text[start:].strip()]
+#: Brackets a tuple setting and its items may use.
+_BRACKETS = "()[]"
 
 
 def _parse_tuple(args: tuple, text: str, rng: Range | None, choices: tuple | None) -> tuple:
     if text and text[0] in "([":
-        end = _closing(text)
+        end = closing_bracket(text, _BRACKETS)
         if end < 0:
             raise ValueError(f"has an unclosed '{text[0]}'")
         if end == len(text) - 1:
             text = text[1:-1]
-    items = _items(text)
-    if items and not items[-1]:
-        items = items[:-1]  # a trailing comma
+    # commas inside brackets do not separate, so an item may hold "(1 Hz, 3.2 cm)"
+    items = [x.strip() for x in top_level_items(text, _BRACKETS)]
     variadic = len(args) == 2 and args[1] is Ellipsis
     if variadic and not items:
         raise ValueError("has no items")
