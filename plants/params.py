@@ -505,7 +505,8 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
     path = Path(path)
     file = str(path)
     text = read_text_file(path, "a parameter file (TOML, UTF-8)")
-    memo = _LOADED.get((file, text, id(schemas)))
+    key = (file, text, id(schemas))
+    memo = _LOADED.get(key)
     if memo is not None and memo[0] is schemas:
         return memo[1]
     params = _parse(file, text, schemas)
@@ -514,7 +515,7 @@ def load_params(path: str | Path, schemas: Mapping[str, dict[str, Spec]]) -> Par
             p.value.setflags(write=False)
     if len(_LOADED) >= _LOADED_MAX:
         del _LOADED[next(iter(_LOADED))]
-    _LOADED[(file, text, id(schemas))] = (schemas, params)
+    _LOADED[key] = (schemas, params)
     return params
 
 
