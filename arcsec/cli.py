@@ -146,26 +146,20 @@ def _cmd_run(args) -> int:
 def _cmd_report(args) -> int:
     from arcsec.plants.params import ParamError
     from arcsec.reports.render import write_report
-    from arcsec.studies.framework.progress import status
-    from arcsec.studies.framework.runner import (
-        check_out_dir,
-        check_study_names,
-        run_named,
-        save_outcome,
-    )
+    from arcsec.studies.framework.runner import check_out_dir, check_study_names, save_outcome
+    from arcsec.studies.framework.schedule import run_studies
     from arcsec.studies.registry import STUDIES
 
     names = check_study_names(args.studies.split(",")) if args.studies is not None else list(
         STUDIES)
     out = check_out_dir(args.out)
-    outcomes = []
-    for name in names:
-        status(f"{name}: running")
-        outcome = run_named(name, use_cache=True)
+
+    def saved(outcome) -> None:
         save_outcome(outcome, out)
         verdict = "ok" if outcome.result is not None else f"FAILED: {outcome.error}"
-        print(printable(f"  {name:<28} {verdict}"), flush=True)
-        outcomes.append(outcome)
+        print(printable(f"  {outcome.name:<28} {verdict}"), flush=True)
+
+    outcomes = run_studies(names, saved, workers=args.jobs)
     try:
         paths = write_report(outcomes, out)
     except OSError as exc:
@@ -240,6 +234,17 @@ def _study_settings_text(study: str) -> str:
             + "\n".join(settings_lines(module.Config)))
 
 
+def _positive_int(text: str) -> int:
+    """``--jobs`` value: a whole number of at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number >= 1")
+    return value
+
+
 def build_parser(json_errors: bool = False) -> argparse.ArgumentParser:
     """The argument parser (light: it imports no numerical library).
 
@@ -286,6 +291,8 @@ def build_parser(json_errors: bool = False) -> argparse.ArgumentParser:
     q.epilog_fn = _studies_text
     q.add_argument("--out", default="out", help="output folder (default: out)")
     q.add_argument("--studies", help="comma-separated subset of studies (default: all)")
+    q.add_argument("--jobs", type=_positive_int, metavar="N",
+                   help="studies run at once, each in its own process (default: one per core)")
     q.set_defaults(func=_cmd_report)
     q = sub.add_parser("calibrate", help="fit the constants the OCR lost (plants/params/"
                        "calibration.toml)")

@@ -29,6 +29,7 @@ resonances and anti-resonances are never stepped over.
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -180,18 +181,51 @@ class SisoResponse:
         self._to_w = _TRSM(1.0, Y, Z.conj().T / scale[None, :], diag=1)[order]
         self._to_x_norm = float(np.max(np.sum(np.abs(self._to_x), axis=1)))
         self._A = A
+        self.poles = np.diag(T).copy()
+        self._lam = np.diag(T)[order[:self._n1]][:, None]
+        self.origin_tol = rigid_tolerance(A)
+        self._singular = None
+        self._set_io(B, C, D)
+
+    def _set_io(self, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> None:
+        """Input column ``B`` (n, 1), output row ``C`` (1, n) and feedthrough ``D`` (1, 1)."""
         self._bx = B[:, 0].astype(complex)
         self._cx = C[0].astype(complex)
         self._b = self._to_w @ B[:, 0]
         self._c = C[0] @ self._to_x
         self._d = complex(D[0, 0])
-        self._sys = (A, B, C, D)
-        self.poles = np.diag(T).copy()
-        self._lam = np.diag(T)[order[:self._n1]][:, None]
+        self._sys = (self._A, B, C, D)
         self._residues = self._c[:self._n1] * self._b[:self._n1]
         self.feedthrough = float(D[0, 0])
-        self.origin_tol = rigid_tolerance(A)
-        self._singular = None
+
+    def with_io(self, B, C, D=0.0) -> SisoResponse:
+        """The response of the same ``A`` from another input to another output.
+
+        Shares this response's reduction of ``A`` (the Schur and block-diagonal
+        forms, the dominant cost), so the channels of one multi-input system cost
+        one reduction: for example every loop-at-a-time complementary sensitivity
+        of one closed loop (:func:`design.loops.complementary_sensitivity`).
+
+        Parameters
+        ----------
+        B : array_like
+            Input column, length n (or shape (n, 1)).
+        C : array_like
+            Output row, length n (or shape (1, n)).
+        D : float, optional
+            Feedthrough (output units per input unit).
+
+        Returns
+        -------
+        SisoResponse
+            ``C (sI - A)^-1 B + D``, exact as this one.
+        """
+        n = self._A.shape[0]
+        B = np.asarray(B, dtype=float).reshape(n, 1)
+        C = np.asarray(C, dtype=float).reshape(1, n)
+        other = copy.copy(self)
+        other._set_io(B, C, np.asarray(D, dtype=float).reshape(1, 1))
+        return other
 
     def _block_solve(self, v: np.ndarray, s: np.ndarray) -> np.ndarray:
         """``(s_j I - D)^-1 v[:, j]`` for every column j (D the block-diagonal form)."""
@@ -473,3 +507,42 @@ def frequency_grid(*root_sets, n_log: int = 2000, decades: float = 2.0,
         pts = light.imag[:, None] + width[:, None] * _CLUSTER_OFFSETS[None, :]
         grid.append(pts[(pts >= lo) & (pts <= hi)])
     return np.unique(np.concatenate(grid))
+
+
+#: Points per bracket and levels of :func:`zoomed_maxima`: each level narrows a bracket
+#: 16-fold, so four levels leave 1/65536 of it (a smooth peak's value good to about 1e-10).
+_ZOOM_POINTS, _ZOOM_LEVELS = 33, 4
+
+
+def zoomed_maxima(values_at, brackets) -> np.ndarray:
+    """Frequency (rad/s) of the largest value in each ``(lo, hi)`` bracket, by zooming.
+
+    Each level evaluates every bracket on :data:`_ZOOM_POINTS` equally spaced
+    points in one batched call and keeps the two grid steps around its largest
+    value; :data:`_ZOOM_LEVELS` levels.
+
+    Parameters
+    ----------
+    values_at : callable
+        Maps an array of frequencies (rad/s), shape (brackets, points), to real values
+        of the same shape (for example ``|S(jω) - 1/2|`` from :meth:`SisoResponse.scan`).
+    brackets : array_like of float
+        Shape (k, 2): the frequency intervals (rad/s), each holding one local maximum.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (k,): the best frequency found in each bracket (rad/s).
+    """
+    brackets = np.asarray(brackets, dtype=float).reshape(-1, 2)
+    steps = np.linspace(0.0, 1.0, _ZOOM_POINTS)
+    best_w = brackets[:, 0].copy()
+    for _ in range(_ZOOM_LEVELS):
+        lo, width = brackets[:, :1], brackets[:, 1:] - brackets[:, :1]
+        grid = lo + width * steps
+        best = np.argmax(values_at(grid), axis=1)[:, None]
+        best_w = np.take_along_axis(grid, best, axis=1)[:, 0]
+        h = width / (_ZOOM_POINTS - 1)
+        brackets = np.hstack([np.maximum(lo, lo + (best - 1) * h),
+                              np.minimum(lo + width, lo + (best + 1) * h)])
+    return best_w

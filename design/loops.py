@@ -406,6 +406,36 @@ def closed_loop_matrices(plant: control.StateSpace, loop: PointingLoop) -> tuple
     return w.A(), B, C, D
 
 
+def complementary_sensitivity(plant: control.StateSpace, loop: PointingLoop) -> tuple:
+    """Closed loop from a torque added at each actuator input to that channel's chain output.
+
+    With every channel closed, ``T_i(s) = C[i] (sI - A)^-1 B[:, i]`` is the
+    complementary sensitivity ``L_i / (1 + L_i)`` of the loop-at-a-time loop
+    transfer ``L_i`` broken at actuator ``i`` (:func:`loop_transfer`), and
+    ``1 - T_i`` its sensitivity: every channel's margins from one closed-loop
+    ``A``.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The open-loop plant (strictly proper from actuators to sensors).
+    loop : PointingLoop
+        The channels, all closed.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``(A, B, C)``: ``A`` of :func:`closed_loop_matrices` (1/s), ``B`` one column
+        per channel (its actuator input, N*m), ``C`` one row per channel (its chain
+        output, N*m); no feedthrough.
+    """
+    w = _wiring(plant, loop)
+    nk = w.Ak.shape[0]
+    B = np.vstack([w.Bp[:, w.iu], np.zeros((nk, len(w.iu)))])
+    C = np.hstack([w.Dk @ w.Cp[w.iy], w.Ck])
+    return w.A(), B, C
+
+
 def close_loop(plant: control.StateSpace, loop: PointingLoop) -> control.StateSpace:
     """Closed loop of ``plant`` with ``loop`` as a named ``control.StateSpace``.
 

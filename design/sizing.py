@@ -293,75 +293,65 @@ class Margins:
                 "disk_margin": self.disk_margin, "loop_breaks": list(self.rows)}
 
 
-def _grid_margins(L, n_rigid: int, n_log: int = 300) -> tuple[float, float, float]:
-    """Two-sided gain margin (dB), phase margin (deg) and balanced disk alpha of a SISO loop.
+def _grid_margins(plant: control.StateSpace, loop: PointingLoop,
+                  n_rigid: int, n_log: int = 300) -> list[tuple[float, float, float]]:
+    """Two-sided gain margin (dB), phase margin (deg) and balanced disk alpha per channel.
 
-    The search's fast path: ``L(jw)`` by the unrefined :meth:`SisoResponse.scan`
-    (relative error near 1e-10, far below that of the interpolation) on
-    :meth:`SisoResponse.default_grid` with ``n_log`` log points (clustered at
-    every lightly damped root), gain
-    and phase crossovers interpolated linearly in log w between grid points,
-    the disk margin from the largest grid values of ``|S - 1/2|``, refined by
-    batched zooming (:func:`_zoomed_peak`). The reported margins are :func:`loop_margins`' (exact
-    crossings); the search re-checks its answer with them.
+    The search's fast path, loop-at-a-time with each channel broken at its
+    actuator: every channel's complementary sensitivity ``T_i`` from one
+    reduction of the closed loop (:func:`design.loops.complementary_sensitivity`,
+    :meth:`SisoResponse.with_io`), by the unrefined :meth:`SisoResponse.scan`
+    (relative error near 1e-10, far below that of the interpolation), and
+    ``L_i = T_i / (1 - T_i)``. The grid is :func:`frequency_grid` with ``n_log``
+    log points on the poles of ``L_i`` (eigenvalues of the loop with channel i
+    cut), its zeros (those of ``T_i``) and the closed-loop poles; gain and phase
+    crossovers are interpolated linearly in log w between grid points, the disk
+    margin is the largest grid value of ``|1/2 - T_i|`` refined by batched zooming
+    (:func:`design.disk_margin.disk_peak`). The reported margins are
+    :func:`loop_margins`' (exact crossings); the search re-checks its answer with them.
     """
-    from arcsec.design.freqresp import SisoResponse, siso_abcd
-    from arcsec.design.locus import closed_loop_matrix
+    from arcsec.design.disk_margin import disk_peak
+    from arcsec.design.freqresp import SisoResponse, frequency_grid, transmission_zeros
+    from arcsec.design.loops import complementary_sensitivity
     from arcsec.design.lti import flexible_eigenvalues
 
-    A, B, C, D = siso_abcd(L, "sizing margins")
-    A_cl = closed_loop_matrix(A, B, C, D)
-    cl_poles = flexible_eigenvalues(np.linalg.eigvals(A_cl), n_rigid, A_cl)
+    A, B, C = complementary_sensitivity(plant, loop)
+    first = SisoResponse((A, B[:, :1], C[:1], np.zeros((1, 1))))
+    cl_poles = flexible_eigenvalues(first.poles, n_rigid, A)
     if not np.max(cl_poles.real, initial=-np.inf) < 0:
-        return -math.inf, 0.0, 0.0
-    resp = SisoResponse((A, B, C, D))
-    w = resp.default_grid(cl_poles, n_log=n_log)
-    Lw = resp.scan(w)
-    mag = np.abs(Lw)
-    logm = np.log(np.where(mag > 0, mag, np.finfo(float).tiny))
-    pm = math.inf
-    for i in np.flatnonzero(np.sign(logm[:-1]) != np.sign(logm[1:])):
-        t = logm[i] / (logm[i] - logm[i + 1])
-        value = Lw[i] * (1 - t) + Lw[i + 1] * t
-        pm = min(pm, abs(180.0 - abs(math.degrees(np.angle(value)))))
-    up, down = math.inf, math.inf  # dB to the nearest phase crossover above / below |L| = 1
-    im = Lw.imag
-    for i in np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (Lw.real[:-1] < 0)):
-        t = im[i] / (im[i] - im[i + 1])
-        value = Lw[i].real * (1 - t) + Lw[i + 1].real * t
-        if value < 0:
-            db = -20 * math.log10(-value)
-            up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
-    if not resp.pole_at_origin and resp.at(0.0).real < 0:
-        db = -20 * math.log10(-resp.at(0.0).real)
-        up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
-    disk = np.abs(1.0 / (1.0 + Lw) - 0.5)
-    top = np.argsort(disk)[::-1][:3]
-    brackets = np.array([(w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]) for i in top])
-    return min(up, down), pm, 1.0 / max(float(disk.max()), _zoomed_peak(resp, brackets))
-
-
-#: Points per bracket and zoom levels of :func:`_zoomed_peak`: each level narrows a bracket
-#: 16-fold, so four levels leave 1/65536 of it (a peak value good to about 1e-10).
-_ZOOM_POINTS, _ZOOM_LEVELS = 33, 4
-
-
-def _zoomed_peak(resp, brackets: np.ndarray) -> float:
-    """Largest ``|S(jw) - 1/2|`` in the ``(lo, hi)`` frequency brackets (rad/s), by
-    repeated zooming: each level evaluates every bracket on :data:`_ZOOM_POINTS` points in
-    one batched scan and keeps the two grid steps around its largest value."""
-    peak = 0.0
-    steps = np.linspace(0.0, 1.0, _ZOOM_POINTS)
-    for _ in range(_ZOOM_LEVELS):
-        lo, width = brackets[:, :1], brackets[:, 1:] - brackets[:, :1]
-        grid = lo + width * steps
-        values = np.abs(1.0 / (1.0 + resp.scan(grid)) - 0.5)
-        peak = max(peak, float(values.max()))
-        best = np.argmax(values, axis=1)[:, None]
-        h = width / (_ZOOM_POINTS - 1)
-        brackets = np.hstack([np.maximum(lo, lo + (best - 1) * h),
-                              np.minimum(lo + width, lo + (best + 1) * h)])
-    return peak
+        return [(-math.inf, 0.0, 0.0)] * B.shape[1]
+    rows = []
+    for i in range(B.shape[1]):
+        T = first.with_io(B[:, i], C[i])
+        open_poles = np.linalg.eigvals(A + np.outer(B[:, i], C[i]))  # channel i cut
+        w = frequency_grid(open_poles, transmission_zeros((A, B[:, [i]], C[[i]], np.zeros(
+            (1, 1)))), cl_poles, n_log=n_log, origin_tol=first.origin_tol)
+        Tw = T.scan(w)
+        with np.errstate(divide="ignore", invalid="ignore"):  # T = 1 at a pole of L
+            Lw = Tw / (1.0 - Tw)
+        mag = np.abs(Lw)
+        logm = np.log(np.where(mag > 0, mag, np.finfo(float).tiny))
+        pm = math.inf
+        for k in np.flatnonzero(np.sign(logm[:-1]) != np.sign(logm[1:])):
+            t = logm[k] / (logm[k] - logm[k + 1])
+            value = Lw[k] * (1 - t) + Lw[k + 1] * t
+            pm = min(pm, abs(180.0 - abs(math.degrees(np.angle(value)))))
+        up, down = math.inf, math.inf  # dB to the nearest phase crossover above / below |L| = 1
+        im = Lw.imag
+        for k in np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (Lw.real[:-1] < 0)):
+            t = im[k] / (im[k] - im[k + 1])
+            value = Lw[k].real * (1 - t) + Lw[k + 1].real * t
+            if value < 0:
+                db = -20 * math.log10(-value)
+                up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
+        if np.min(np.abs(open_poles), initial=math.inf) > first.origin_tol:
+            t0 = T.at(0.0)
+            l0 = (t0 / (1.0 - t0)).real
+            if l0 < 0:
+                db = -20 * math.log10(-l0)
+                up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
+        rows.append((min(up, down), pm, 1.0 / disk_peak(T, w)))
+    return rows
 
 
 def margins_of(plant: control.StateSpace, loop: PointingLoop,
@@ -392,15 +382,16 @@ def margins_of(plant: control.StateSpace, loop: PointingLoop,
     """
     n_free = free_eigenvalue_count(plant, loop)
     rows = []
+    fast = None if full else _grid_margins(plant, loop, n_free)
     for at in (break_points if full else break_points[:1]):
         for i, channel in enumerate(loop.channels):
-            L = loop_transfer(plant, loop, at, i)
             if full:
-                m = loop_margins(L, n_rigid=n_free, allow_unstable=True)
+                m = loop_margins(loop_transfer(plant, loop, at, i), n_rigid=n_free,
+                                 allow_unstable=True)
                 gm = min(m.gain_margin_db, -m.lower_gain_margin_db)
                 pm, alpha = abs(m.phase_margin_deg), m.disk.alpha
             else:
-                gm, pm, alpha = _grid_margins(L, n_free)
+                gm, pm, alpha = fast[i]
             rows.append({"break_point": at, "channel": channel.actuator_input
                          if at == "actuator" else channel.sensor_output,
                          "gain_margin_db": float(gm), "phase_margin_deg": float(pm),

@@ -19,6 +19,7 @@ import datetime
 import hashlib
 import importlib.metadata
 import logging
+import os
 import re
 import subprocess
 from dataclasses import dataclass, field
@@ -217,19 +218,55 @@ def render_html(outcomes: list[StudyOutcome]) -> str:
 
 def write_report(outcomes: list[StudyOutcome], out_dir: Path) -> dict[str, Path]:
     """Write ``report.html`` and ``report.pdf`` into ``out_dir`` atomically."""
-    import weasyprint
 
     out_dir = Path(out_dir)
     html = render_html(outcomes)
     html_path, pdf_path = out_dir / "report.html", out_dir / "report.pdf"
     atomic_write(html_path, html.encode())
+    atomic_write(pdf_path, _pdf(html, out_dir))
+    return {"html": html_path, "pdf": pdf_path}
+
+
+#: Rendered PDFs kept in the cache folder (the newest ones).
+_PDFS_KEPT = 4
+
+
+def _pdf(html: str, out_dir: Path) -> bytes:
+    """The PDF of the report page ``html`` (figures inline; links relative to ``out_dir``).
+
+    WeasyPrint takes about a minute for the whole report, and its output is a function
+    of the page, the folder its links resolve in and its own version, so the PDF is kept
+    in the cache folder (``<cache>/reports``, the newest :data:`_PDFS_KEPT`) under the
+    SHA-256 of the three: a report whose studies all come from the cache renders only
+    the page.
+    """
+    import weasyprint
+
+    from arcsec.studies.framework.cache import cache_dir
+
+    base_url = str(Path(out_dir).resolve())
+    key = hashlib.sha256(f"weasyprint {weasyprint.__version__}\n{base_url}\n{html}".encode()
+                         ).hexdigest()
+    folder = cache_dir() / "reports"
+    stored = folder / f"{key[:32]}.pdf"
+    try:
+        pdf = stored.read_bytes()
+        os.utime(stored)
+        return pdf
+    except OSError:
+        pass
     # WeasyPrint warns once per SVG style property it reads itself (thousands): keep errors
     log = logging.getLogger("weasyprint")
     level = log.level
     log.setLevel(logging.ERROR)
     try:
-        pdf = weasyprint.HTML(string=html, base_url=str(out_dir)).write_pdf()
+        pdf = weasyprint.HTML(string=html, base_url=base_url).write_pdf()
     finally:
         log.setLevel(level)
-    atomic_write(pdf_path, pdf)
-    return {"html": html_path, "pdf": pdf_path}
+    try:
+        atomic_write(stored, pdf)
+        for old in sorted(folder.glob("*.pdf"), key=lambda p: p.stat().st_mtime)[:-_PDFS_KEPT]:
+            old.unlink()
+    except OSError:  # a cache that cannot be written only costs the next render
+        pass
+    return pdf

@@ -139,3 +139,17 @@ def test_defective_and_coincident_modes_stay_exact():
     for values, rel in ((resp(w), 1e-12), (resp.with_slope(w)[0], 1e-12), (resp.scan(w), 1e-10)):
         assert np.max(np.abs(values - ref) / np.abs(ref)) <= rel
     assert abs(resp.at(10.0) - lu_response(mats, 10.0)) <= 1e-12 * abs(lu_response(mats, 10.0))
+
+
+def test_with_io_is_exact_for_another_input_and_output():
+    """A response re-targeted to another column and row of B and C (shared reduction)."""
+    A, B, C, D = loop_matrices(29)
+    rng = np.random.default_rng(7)
+    b2, c2 = rng.standard_normal(A.shape[0]), rng.standard_normal(A.shape[0])
+    other = SisoResponse((A, B, C, D)).with_io(b2, c2, 0.25)
+    mats = (A, b2[:, None], c2[None, :], np.array([[0.25]]))
+    w = mode_frequencies(A)
+    ref = np.array([lu_response(mats, x) for x in w])
+    assert np.max(np.abs(other(w) - ref) / np.abs(ref)) <= 1e-12
+    fresh = SisoResponse(mats)
+    np.testing.assert_allclose(other.scan(w), fresh.scan(w), rtol=1e-9)

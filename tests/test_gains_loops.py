@@ -16,11 +16,14 @@ from arcsec.design.loops import (
     PointingLoop,
     Torquer,
     close_loop,
+    complementary_sensitivity,
     lead_lag,
     loop_transfer,
     notch,
 )
 from arcsec.plants.ips.gains import gains_for_bandwidth, table_gains
+from arcsec.plants.ips.loops import calibrated, gimbal_loop
+from arcsec.plants.registry import get_entry, plant_params
 
 
 @settings(max_examples=60, deadline=None)
@@ -128,3 +131,19 @@ def test_free_eigenvalue_count_is_exact_on_the_ips_loops():
         assert n == expected
         lam = np.sort(np.abs(np.linalg.eigvals(close_loop(plant, loop).A)))
         assert lam[n - 1] < 1e-5 and lam[n] > 1e-2
+
+
+def test_complementary_sensitivity_is_l_over_1_plus_l_per_channel():
+    """T_i of the closed loop equals L_i / (1 + L_i) of the loop broken at actuator i."""
+    p = plant_params("iog")
+    plant = get_entry("iog").builder(p).to_statespace()
+    loop = gimbal_loop(p, 1.0, calibrated(), sensor_body="telescope")
+    A, B, C = complementary_sensitivity(plant, loop)
+    w = np.geomspace(0.05, 500.0, 41)
+    for i in range(len(loop.channels)):
+        L = loop_transfer(plant, loop, "actuator", i)
+        La, Lb, Lc, Ld = (np.asarray(m, dtype=float) for m in (L.A, L.B, L.C, L.D))
+        for x in w:
+            li = (Lc @ np.linalg.solve(1j * x * np.eye(La.shape[0]) - La, Lb) + Ld)[0, 0]
+            ti = C[i] @ np.linalg.solve(1j * x * np.eye(A.shape[0]) - A, B[:, i])
+            assert ti == pytest.approx(li / (1 + li), rel=1e-8, abs=1e-12)

@@ -296,3 +296,25 @@ def test_figure_caption_says_what_is_plotted():
     bare, _ = plt.subplots()
     assert figure_caption(bare, "Profile and spectrum") == "Profile and spectrum."
     plt.close("all")
+
+
+def test_a_report_from_the_same_results_reuses_its_pdf(tmp_path, monkeypatch):
+    import weasyprint
+
+    from arcsec.reports import render
+
+    monkeypatch.setenv("ARCSEC_CACHE_DIR", str(tmp_path / "cache"))
+    outcomes = [StudyOutcome("toy", _result())]
+    first = render.write_report(outcomes, tmp_path / "a")
+    pdf = first["pdf"].read_bytes()
+    assert pdf.startswith(b"%PDF")
+
+    def no_render(*args, **kwargs):
+        raise AssertionError("rendered again")
+
+    monkeypatch.setattr(weasyprint, "HTML", no_render)
+    again = render.write_report(outcomes, tmp_path / "a")
+    assert again["pdf"].read_bytes() == pdf
+    # another page (here another output folder, which its links resolve in) renders anew
+    with pytest.raises(AssertionError, match="rendered again"):
+        render.write_report(outcomes, tmp_path / "b")

@@ -49,7 +49,7 @@ from pathlib import Path
 from arcsec.plants.params import ParamError
 from arcsec.studies.framework.base import SeedComparison, StudyResult
 from arcsec.studies.framework.figures import StoredFigure
-from arcsec.studies.framework.io import remove_dead_temporaries, temp_prefix
+from arcsec.studies.framework.io import atomic_write, remove_dead_temporaries, temp_prefix
 from arcsec.studies.framework.notices import warn
 
 _ROOT = Path(__file__).resolve().parents[2]
@@ -288,6 +288,28 @@ def store(key: str, result: StudyResult) -> None:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
+def _timing_file(name: str) -> Path:
+    return cache_dir() / "timings" / f"{name}.txt"
+
+
+def record_seconds(name: str, seconds: float) -> None:
+    """Keep how long study ``name`` took to compute (s), a scheduling hint only: it never
+    enters a result or a key (:func:`last_seconds`). A cache that cannot be written is
+    skipped silently (the result store warns already)."""
+    try:
+        atomic_write(_timing_file(name), f"{seconds:.3f}\n".encode())
+    except OSError:
+        pass
+
+
+def last_seconds(name: str) -> float | None:
+    """How long study ``name`` took when it was last computed here (s), or None."""
+    try:
+        return float(_timing_file(name).read_text())
+    except (OSError, ValueError):
+        return None
+
+
 def info() -> dict:
     """The cache folder, its number of result entries and sweep stores, and its size (bytes)."""
     root = cache_dir()
@@ -303,6 +325,7 @@ def clear() -> int:
     """Delete the cached results and sweep stores; the number of entries removed."""
     root = cache_dir()
     removed = 0
+    shutil.rmtree(root / "timings", ignore_errors=True)
     for sub in ("results", "sweeps"):
         if (root / sub).is_dir():
             for p in (root / sub).iterdir():

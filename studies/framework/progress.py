@@ -14,17 +14,28 @@ import time
 
 #: Least time between two progress lines of one loop when not on a terminal (s).
 LINE_INTERVAL_S = 10.0
+#: Set by :func:`label_lines` in a process that shares standard error with others.
+_LABEL: str | None = None
+
+
+def label_lines(label: str) -> None:
+    """Write lines, never a bar, each starting with ``label``: for a worker process that
+    shares standard error with other studies (:mod:`studies.framework.schedule`)."""
+    global _LABEL
+    _LABEL = label
 
 
 def _on_terminal() -> bool:
-    return hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+    return _LABEL is None and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
 
 
 def status(text: str) -> None:
-    """Write ``HH:MM:SS text`` to standard error."""
+    """Write ``HH:MM:SS text`` to standard error (after the label, if one is set)."""
     from arcsec.studies.framework.console import printable
 
-    print(f"{time.strftime('%H:%M:%S')} {printable(text)}", file=sys.stderr, flush=True)
+    label = f"{_LABEL}: " if _LABEL else ""
+    print(f"{time.strftime('%H:%M:%S')} {printable(label + text)}", file=sys.stderr,
+          flush=True)
 
 
 def progress(items, what: str):

@@ -54,18 +54,17 @@ def run_named(name: str, sets: dict[str, str] | None = None,
     module = STUDIES[name]
     config = apply_sets(module.Config(), sets or {})
     key = cache.cache_key(name, config_dict(config))
-    if (hit := _SESSION.get(key)) is not None:
-        return StudyOutcome(name, hit)
-    if use_cache and (hit := cache.load(key)) is not None:
-        _SESSION[key] = hit
+    if (hit := _stored(key, use_cache)) is not None:
         return StudyOutcome(name, hit)
     token = _USE_CACHE.set(use_cache)
     resolver = deps.RESOLVER.set(_resolver_for(module))
     try:
+        start = time.perf_counter()
         result = _labelled(module.run(config))
         result.purpose = result.purpose or (module.__doc__ or "").strip()
         if use_cache:
             cache.store(key, result)
+            cache.record_seconds(name, time.perf_counter() - start)
         _SESSION[key] = result
         return StudyOutcome(name, result)
     except Exception as exc:  # noqa: BLE001 - a failing study is reported, not raised
@@ -74,6 +73,23 @@ def run_named(name: str, sets: dict[str, str] | None = None,
     finally:
         deps.RESOLVER.reset(resolver)
         _USE_CACHE.reset(token)
+
+
+def _stored(key: str, use_cache: bool) -> StudyResult | None:
+    """The result of ``key`` computed in this process, or (``use_cache``) in the cache."""
+    if (hit := _SESSION.get(key)) is not None:
+        return hit
+    if use_cache and (hit := cache.load(key)) is not None:
+        _SESSION[key] = hit
+        return hit
+    return None
+
+
+def cached_outcome(name: str) -> StudyOutcome | None:
+    """Study ``name`` with its default settings, if this process or the cache has it."""
+    key = cache.cache_key(name, config_dict(STUDIES[name].Config()))
+    hit = _stored(key, True)
+    return None if hit is None else StudyOutcome(name, hit)
 
 
 def _labelled(result: StudyResult) -> StudyResult:

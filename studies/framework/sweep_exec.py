@@ -214,7 +214,7 @@ def _exit_with(pid: int) -> None:
     os._exit(1)
 
 
-def _pool_worker_init(parent_pid: int) -> None:
+def pool_worker_init(parent_pid: int) -> None:
     """Pool worker initializer: single-threaded BLAS, and end with the sweep's process."""
     _single_threaded_blas()
     threading.Thread(target=_exit_with, args=(parent_pid,), daemon=True,
@@ -276,7 +276,7 @@ class _LocalPool:
 
     def _start(self) -> ProcessPoolExecutor:
         pool = ProcessPoolExecutor(self.capacity, mp_context=self._context,
-                                   initializer=_pool_worker_init, initargs=(os.getpid(),))
+                                   initializer=pool_worker_init, initargs=(os.getpid(),))
         _POOLS[self._key] = pool
         return pool
 
@@ -299,6 +299,15 @@ class _LocalPool:
         if not idle:
             _POOLS.pop(self._key, None)
             self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def shutdown_pools() -> None:
+    """Shut down the process pools kept for later sweeps (a process that ends while one is
+    kept waits for its idle workers: the report's worker processes call this after each
+    study)."""
+    while _POOLS:
+        _, pool = _POOLS.popitem()
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 class _NoWorkers(RuntimeError):

@@ -1,0 +1,152 @@
+"""Run many studies at once: each in a worker process, in dependency order.
+
+:func:`run_studies` is what ``arcsec report`` runs. Studies go to a pool of
+worker processes (one per core), each started once its dependencies
+(``DEPENDS``) that are part of the run have finished, so a dependent study
+reads their results from the on-disk cache instead of computing them again.
+Ready studies start longest first, by the time the study took when it last
+ran on this machine (:func:`studies.framework.cache.last_seconds`); a study
+never run before starts first when others wait for it, then in registry order.
+
+A study with its own sweep executor (a ``Config.executor`` field, such as
+``payload-sensitivity``) already spreads over every core, so it runs in this
+process while the pool is idle, never beside pooled studies (that would put
+more processes than cores to work). Workers write progress as labelled lines
+(:func:`studies.framework.progress.label_lines`); every outcome, failure or
+not, comes back in the order of ``names``. Results do not depend on the
+schedule: each study is the same computation wherever it runs.
+"""
+
+from __future__ import annotations
+
+import os
+import traceback
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import get_context
+
+from arcsec.studies.framework import cache
+from arcsec.studies.framework.runner import StudyOutcome, cached_outcome, run_named
+from arcsec.studies.registry import STUDIES
+
+
+def has_own_executor(name: str) -> bool:
+    """Whether study ``name`` runs its sweeps on its own pool (a ``Config.executor``)."""
+    return hasattr(STUDIES[name].Config(), "executor")
+
+
+def dependencies(name: str) -> tuple[str, ...]:
+    """The studies study ``name`` reads (its ``DEPENDS``; none when it declares none)."""
+    return tuple(getattr(STUDIES[name], "DEPENDS", ()))
+
+
+def _run_in_worker(name: str, cache_folder: str | None) -> StudyOutcome:
+    """Run ``name`` in a pool worker, with the caller's cache folder (workers fork from a
+    server started once, whose environment may be older than the caller's)."""
+    from arcsec.studies.framework import progress
+
+    if cache_folder is None:
+        os.environ.pop(cache.ENV, None)
+    else:
+        os.environ[cache.ENV] = cache_folder
+    from arcsec.studies.framework.sweep_exec import shutdown_pools
+
+    progress.label_lines(name)
+    try:
+        return run_named(name, use_cache=True)
+    finally:
+        shutdown_pools()  # a dependency's sweep pool, started here, would keep us from ending
+
+
+def _priority(names: Sequence[str]) -> dict[str, tuple]:
+    """Sort key per study: longest last run first; unknown: needed by others, then order."""
+    needed = {d for n in names for d in dependencies(n)}
+    known = {n: cache.last_seconds(n) for n in names}
+    return {n: (-(known[n] if known[n] is not None else -1.0), n not in needed, i)
+            for i, n in enumerate(names)}
+
+
+def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | None = None,
+                workers: int | None = None) -> list[StudyOutcome]:
+    """Run the studies ``names`` (with the on-disk cache) and return their outcomes.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Registered study names; their outcomes come back in this order.
+    on_done : callable, optional
+        Called with each :class:`StudyOutcome` as soon as it is known.
+    workers : int, optional
+        Worker processes (default: one per core); 1 runs every study in this process.
+
+    Returns
+    -------
+    list of StudyOutcome
+        One per name: the result, or the error that stopped the study.
+    """
+    names = list(names)
+    report = on_done or (lambda _outcome: None)
+    capacity = workers or os.cpu_count() or 1
+    done: dict[str, StudyOutcome] = {}
+
+    def finish(outcome: StudyOutcome) -> None:
+        done[outcome.name] = outcome
+        report(outcome)
+
+    for name in names:  # results already cached need no worker
+        if (hit := cached_outcome(name)) is not None:
+            finish(hit)
+    todo = [n for n in names if n not in done]
+    if capacity <= 1 or len(todo) <= 1:
+        for name in todo:
+            finish(run_named(name, use_cache=True))
+        return [done[n] for n in names]
+
+    from arcsec.studies.framework.sweep_exec import pool_worker_init
+
+    in_run = set(todo)
+    priority = _priority(todo)
+    waiting = sorted(todo, key=priority.__getitem__)
+
+    def ready(name: str) -> bool:
+        return all(d in done or d not in in_run for d in dependencies(name))
+
+    context = get_context("forkserver")
+    context.set_forkserver_preload(["arcsec.studies.registry"])
+
+    def new_pool() -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(capacity, mp_context=context, initializer=pool_worker_init,
+                                   initargs=(os.getpid(),))
+
+    pool, running = new_pool(), {}
+    try:
+        while waiting or running:
+            for name in [n for n in waiting if ready(n) and not has_own_executor(n)]:
+                if len(running) >= capacity:
+                    break
+                waiting.remove(name)
+                running[pool.submit(_run_in_worker, name, os.environ.get(cache.ENV))] = name
+            if not running:  # the pool is idle: a study with its own executor, here
+                name = next((n for n in waiting if ready(n)), waiting[0])
+                waiting.remove(name)
+                finish(run_named(name, use_cache=True))
+                continue
+            for future in wait(running, return_when=FIRST_COMPLETED).done:
+                name = running.pop(future)
+                try:
+                    finish(future.result())
+                except Exception as exc:  # noqa: BLE001 - a lost worker fails its study only
+                    detail = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+                    finish(StudyOutcome(name, None, f"worker process failed: {detail}"))
+                    if isinstance(exc, BrokenProcessPool):  # its other studies are lost too
+                        for other in running.values():
+                            finish(StudyOutcome(other, None, "worker pool broke while it ran: "
+                                                f"{detail}"))
+                        running.clear()
+                        pool.shutdown(wait=True, cancel_futures=True)
+                        pool = new_pool()
+                        break
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return [done[n] for n in names]

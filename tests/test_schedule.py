@@ -1,0 +1,59 @@
+"""The report's study scheduler: parallel runs equal serial ones, in order, dependencies first."""
+
+from __future__ import annotations
+
+import pytest
+
+from arcsec.cli import main
+from arcsec.studies.framework import cache, runner, schedule
+from arcsec.studies.framework.runner import outcome_json
+from arcsec.studies.registry import STUDIES
+
+CHEAP = ["plant-checks", "gain-functions", "crew-spectrum"]
+
+
+def test_two_workers_give_the_serial_results_in_the_given_order(tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "_SESSION", {})  # results other tests computed in this process
+    seen = []
+    monkeypatch.setenv(cache.ENV, str(tmp_path / "parallel"))
+    parallel = schedule.run_studies(CHEAP, seen.append, workers=2)
+    monkeypatch.setenv(cache.ENV, str(tmp_path / "serial"))
+    monkeypatch.setattr(runner, "_SESSION", {})
+    serial = schedule.run_studies(CHEAP, workers=1)
+    assert [o.name for o in parallel] == CHEAP == [o.name for o in serial]
+    assert sorted(o.name for o in seen) == sorted(CHEAP)
+    assert all(o.result is not None for o in parallel)
+    assert [outcome_json(o) for o in parallel] == [outcome_json(o) for o in serial]
+    # the workers used the caller's cache folder (not the fork server's), and timed each study
+    monkeypatch.setenv(cache.ENV, str(tmp_path / "parallel"))
+    assert all(cache.last_seconds(n) >= 0 for n in CHEAP)
+    assert len(list((tmp_path / "parallel" / "results").iterdir())) == len(CHEAP)
+
+
+def test_dependencies_and_own_executors_are_read_from_the_study_modules():
+    assert schedule.dependencies("calibration-validation") == ("calibration",)
+    assert schedule.dependencies("plant-checks") == ()
+    assert schedule.has_own_executor("payload-sensitivity")
+    assert not schedule.has_own_executor("sizing")
+    for name in STUDIES:  # the registry order already puts every dependency first
+        assert all(list(STUDIES).index(d) < list(STUDIES).index(name)
+                   for d in schedule.dependencies(name))
+
+
+def test_priority_is_longest_first_then_needed_by_others(tmp_path, monkeypatch):
+    monkeypatch.setenv(cache.ENV, str(tmp_path))
+    names = ["plant-checks", "calibration", "calibration-validation", "gain-functions"]
+    order = sorted(names, key=schedule._priority(names).__getitem__)
+    assert order[0] == "calibration"  # never run: first because another study needs it
+    cache.record_seconds("gain-functions", 5.0)
+    cache.record_seconds("plant-checks", 1.0)
+    order = sorted(names, key=schedule._priority(names).__getitem__)
+    assert order[:2] == ["gain-functions", "plant-checks"]
+
+
+@pytest.mark.parametrize("jobs", ["0", "-1", "two"])
+def test_report_jobs_must_be_a_positive_whole_number(jobs, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["report", "--jobs", jobs, "--studies", "plant-checks"])
+    assert info.value.code == 2
+    assert "--jobs" in capsys.readouterr().err
