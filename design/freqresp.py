@@ -514,12 +514,12 @@ def frequency_grid(*root_sets, n_log: int = 2000, decades: float = 2.0,
 _ZOOM_POINTS, _ZOOM_LEVELS = 33, 4
 
 
-def zoomed_maxima(values_at, brackets) -> np.ndarray:
+def zoomed_maxima(values_at, brackets, levels: int = _ZOOM_LEVELS) -> np.ndarray:
     """Frequency (rad/s) of the largest value in each ``(lo, hi)`` bracket, by zooming.
 
     Each level evaluates every bracket on :data:`_ZOOM_POINTS` equally spaced
     points in one batched call and keeps the two grid steps around its largest
-    value; :data:`_ZOOM_LEVELS` levels.
+    value, narrowing it 16-fold.
 
     Parameters
     ----------
@@ -528,6 +528,9 @@ def zoomed_maxima(values_at, brackets) -> np.ndarray:
         of the same shape (for example ``|S(jω) - 1/2|`` from :meth:`SisoResponse.scan`).
     brackets : array_like of float
         Shape (k, 2): the frequency intervals (rad/s), each holding one local maximum.
+    levels : int, optional
+        Zoom levels: the answer is within ``16**-levels`` of its bracket's width of the
+        best point of the last level.
 
     Returns
     -------
@@ -537,7 +540,7 @@ def zoomed_maxima(values_at, brackets) -> np.ndarray:
     brackets = np.asarray(brackets, dtype=float).reshape(-1, 2)
     steps = np.linspace(0.0, 1.0, _ZOOM_POINTS)
     best_w = brackets[:, 0].copy()
-    for _ in range(_ZOOM_LEVELS):
+    for _ in range(levels):
         lo, width = brackets[:, :1], brackets[:, 1:] - brackets[:, :1]
         grid = lo + width * steps
         best = np.argmax(values_at(grid), axis=1)[:, None]

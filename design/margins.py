@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from arcsec.design.freqresp import SisoResponse, siso_abcd
+from arcsec.design.freqresp import SisoResponse, siso_abcd, zoomed_maxima
 from arcsec.design.locus import closed_loop_matrix
 from arcsec.design.lti import abcd, flexible_eigenvalues
 
@@ -50,6 +50,9 @@ _NEWTON_MAX = 12
 #: convergence (the tolerances of the bounded searches they replace; the error is far below).
 _EXTREMUM_RTOL = 1e-12
 _PEAK_RTOL = 1e-10
+#: Zoom levels of the fallback extremum search (:func:`_zoomed_extrema`): each narrows a
+#: bracket 16-fold, so 8 leave 2.3e-10 of it (about 1e-12 of ω on the default grid).
+_ZOOM_LEVELS_EXACT = 8
 #: Newton refinement of crossings: converged when the predicted relative error of the
 #: next point (quadratic convergence, from the curvature) is below this.
 _NEWTON_PREDICTED = 1e-16
@@ -524,6 +527,24 @@ class _LoopFunctions:
         return np.where(size > 0, v.imag / np.where(size > 0, size, 1.0), 0.0)
 
 
+def _zoomed_extrema(resp: SisoResponse, lo: np.ndarray, hi: np.ndarray, value) -> np.ndarray:
+    """Frequencies (rad/s) maximising ``value(j, L)`` in each bracket ``[lo_j, hi_j]``.
+
+    ``value(j, L)`` maps exact values ``L(jω)`` of bracket ``j`` to reals. Batched
+    zooming (:func:`design.freqresp.zoomed_maxima`) on the exact response, to
+    ``16**-`` :data:`_ZOOM_LEVELS_EXACT` of each bracket: the fallback where Newton on
+    the slope has no bracket (a slope at noise level, a flat top).
+    """
+    if lo.size == 0:
+        return np.zeros(0)
+
+    def values_at(grid):
+        L = resp(grid.ravel()).reshape(grid.shape)
+        return np.vstack([value(j, L[j]) for j in range(grid.shape[0])])
+
+    return zoomed_maxima(values_at, np.column_stack((lo, hi)), levels=_ZOOM_LEVELS_EXACT)
+
+
 def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     """Every crossing and the peak of each of ``gains``, all refined together.
 
@@ -532,16 +553,17 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     :func:`_newton_roots` on the exact response; a sign change with an end value
     below 1e-8 (rounding size for the scan) is first confirmed by exact end values.
     A tangency dip is extremised (Newton on the slope of its function where that
-    changes sign between the dip's neighbours and Newton finds a root, else bounded
-    scalar minimisation to 1e-12 relative) and, if the function changes sign there,
+    changes sign between the dip's neighbours and Newton finds a root, else batched
+    zooming on the exact response, :func:`_zoomed_extrema`) and, if the function changes
+    sign there,
     both roots are refined.
     The peak of ``|h(L(jω))|`` for each ``(h, dh, d2h)`` of ``gains`` (``dh``, ``d2h``
     the derivatives of ``h`` in L) starts from the grid's local maxima within
     :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with neighbours
     ``lo < ω_i < hi`` (the nearest with scan values distinguishable from its own,
     :func:`_distinct_neighbours`) is refined at the root of the exact slope of ``log|h|`` when it
-    changes sign over ``[lo, hi]`` and Newton finds that root, else by bounded scalar
-    maximisation (to 1e-10 relative in ω). The roots of crossings, dips and peaks
+    changes sign over ``[lo, hi]`` and Newton finds that root, else by
+    :func:`_zoomed_extrema` (all such peaks in one batched search). The roots of crossings, dips and peaks
     share every batched evaluation (:class:`_LoopFunctions`).
 
     Returns ``(crossings, peaks)``: the gain and phase crossings as
@@ -611,21 +633,18 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     k_cross = kind[keep]
     w_ext = np.empty(dips.size)
     w_ext[valley] = w_valley
-    for j in np.flatnonzero(np.isnan(w_ext) | ~valley):  # unbracketed, or slope at noise level
-        f = _scalar(fun, d_kind[j])
-        w_ext[j] = scipy.optimize.minimize_scalar(
-            lambda w, sg=sign[j], f=f: sg * f(w), method="bounded", bounds=(d_lo[j], d_hi[j]),
-            options={"xatol": 1e-12 * grid[dips[j]]}).x
+    slow = np.flatnonzero(np.isnan(w_ext) | ~valley)  # unbracketed, or slope at noise level
+    w_ext[slow] = _zoomed_extrema(resp, d_lo[slow], d_hi[slow], lambda j, v: -sign[slow[j]] * (
+        fun.value(d_kind[slow[j]], v)))
     w_peak = np.full(at.size, np.nan)
     w_peak[brk] = w_brk
-    brk &= ~np.isnan(w_peak)  # a slope at noise level gets the bounded search instead
+    brk &= ~np.isnan(w_peak)  # a slope at noise level gets the zooming search instead
     peak_values = np.full(at.size, -np.inf)
-    for j in np.flatnonzero(cand & ~brk):
-        h = gains[which[j]][0]
-        res = scipy.optimize.minimize_scalar(lambda w, h=h: -abs(h(resp.at(w))),
-                                             bounds=(p_lo[j], p_hi[j]), method="bounded",
-                                             options={"xatol": 1e-10 * grid[at[j]]})
-        w_peak[j], peak_values[j] = float(res.x), float(-res.fun)
+    slow = np.flatnonzero(cand & ~brk)
+    w_peak[slow] = _zoomed_extrema(resp, p_lo[slow], p_hi[slow],
+                                   lambda j, v: np.abs(gains[which[slow[j]]][0](v)))
+    peak_values[slow] = [abs(gains[which[j]][0](v)) for j, v in zip(slow, resp(w_peak[slow]),
+                                                                     strict=True)]
 
     # One exact evaluation at the roots, the dip extrema and the refined peaks.
     found = ~np.isnan(w_cross)
