@@ -555,16 +555,15 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     A tangency dip is extremised (Newton on the slope of its function where that
     changes sign between the dip's neighbours and Newton finds a root, else batched
     zooming on the exact response, :func:`_zoomed_extrema`) and, if the function changes
-    sign there,
-    both roots are refined.
+    sign there, both roots are refined.
     The peak of ``|h(L(jω))|`` for each ``(h, dh, d2h)`` of ``gains`` (``dh``, ``d2h``
     the derivatives of ``h`` in L) starts from the grid's local maxima within
     :data:`_PEAK_CANDIDATE_RATIO` of the maximum: a grid maximum with neighbours
     ``lo < ω_i < hi`` (the nearest with scan values distinguishable from its own,
     :func:`_distinct_neighbours`) is refined at the root of the exact slope of ``log|h|`` when it
     changes sign over ``[lo, hi]`` and Newton finds that root, else by
-    :func:`_zoomed_extrema` (all such peaks in one batched search). The roots of crossings, dips and peaks
-    share every batched evaluation (:class:`_LoopFunctions`).
+    :func:`_zoomed_extrema` (all such peaks in one batched search). The roots of
+    crossings, dips and peaks share every batched evaluation (:class:`_LoopFunctions`).
 
     Returns ``(crossings, peaks)``: the gain and phase crossings as
     ``(kind, ω, L(jω))`` and one :class:`Peak` per gain.

@@ -57,3 +57,19 @@ def test_report_jobs_must_be_a_positive_whole_number(jobs, capsys):
         main(["report", "--jobs", jobs, "--studies", "plant-checks"])
     assert info.value.code == 2
     assert "--jobs" in capsys.readouterr().err
+
+
+def test_workers_read_the_callers_replacing_parameter_files(tmp_path, monkeypatch):
+    from arcsec.plants.registry import PARAMS_DIR, replacing_params
+
+    monkeypatch.setattr(runner, "_SESSION", {})
+    monkeypatch.setenv(cache.ENV, str(tmp_path / "cache"))
+    soft = tmp_path / "soft.toml"
+    soft.write_text((PARAMS_DIR / "iog_two_body.toml").read_text().replace(
+        "value = [2.5e3, 2.5e3, 2.5e3]", "value = [2.0e3, 2.0e3, 2.0e3]"))
+    with replacing_params(soft):
+        two_body, _ = schedule.run_studies(["iog-two-body-stability", "gain-functions"],
+                                           workers=2)
+    assert two_body.error is None, two_body.error
+    assert two_body.result.param_files["two-body"]["path"] == str(soft)
+    assert two_body.result.comparisons == []  # not the seed's files: no seed comparisons

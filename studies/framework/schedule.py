@@ -11,14 +11,17 @@ never run before starts first when others wait for it, then in registry order.
 A study with its own sweep executor (a ``Config.executor`` field, such as
 ``payload-sensitivity``) already spreads over every core, so it runs in this
 process while the pool is idle, never beside pooled studies (that would put
-more processes than cores to work). Workers write progress as labelled lines
-(:func:`studies.framework.progress.label_lines`); every outcome, failure or
-not, comes back in the order of ``names``. Results do not depend on the
-schedule: each study is the same computation wherever it runs.
+more processes than cores to work). Workers use the caller's cache folder and
+replacing parameter files (:func:`plants.registry.replacing_params`) and write
+progress as labelled lines (:func:`studies.framework.progress.label_lines`);
+every outcome, failure or not, comes back in the order of ``names``. Results
+do not depend on the schedule: each study is the same computation wherever it
+runs.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import traceback
 from collections.abc import Callable, Sequence
@@ -26,6 +29,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 
+from arcsec.plants.registry import replacement_files
 from arcsec.studies.framework import cache
 from arcsec.studies.framework.runner import StudyOutcome, cached_outcome, run_named
 from arcsec.studies.registry import STUDIES
@@ -41,20 +45,25 @@ def dependencies(name: str) -> tuple[str, ...]:
     return tuple(getattr(STUDIES[name], "DEPENDS", ()))
 
 
-def _run_in_worker(name: str, cache_folder: str | None) -> StudyOutcome:
-    """Run ``name`` in a pool worker, with the caller's cache folder (workers fork from a
-    server started once, whose environment may be older than the caller's)."""
+def _run_in_worker(name: str, cache_folder: str | None,
+                   replacements: tuple[str, ...]) -> StudyOutcome:
+    """Run ``name`` in a pool worker with the caller's cache folder and replacing parameter
+    files (workers fork from a server started once, whose state may be older than the
+    caller's)."""
+    from arcsec.plants.registry import replacing_params
     from arcsec.studies.framework import progress
+    from arcsec.studies.framework.sweep_exec import shutdown_pools
 
     if cache_folder is None:
         os.environ.pop(cache.ENV, None)
     else:
         os.environ[cache.ENV] = cache_folder
-    from arcsec.studies.framework.sweep_exec import shutdown_pools
-
     progress.label_lines(name)
     try:
-        return run_named(name, use_cache=True)
+        with contextlib.ExitStack() as files:
+            for path in replacements:
+                files.enter_context(replacing_params(path))
+            return run_named(name, use_cache=True)
     finally:
         shutdown_pools()  # a dependency's sweep pool, started here, would keep us from ending
 
@@ -112,6 +121,7 @@ def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | 
     def ready(name: str) -> bool:
         return all(d in done or d not in in_run for d in dependencies(name))
 
+    replacements = tuple(str(p) for p in replacement_files().values())
     context = get_context("forkserver")
     context.set_forkserver_preload(["arcsec.studies.registry"])
 
@@ -126,7 +136,8 @@ def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | 
                 if len(running) >= capacity:
                     break
                 waiting.remove(name)
-                running[pool.submit(_run_in_worker, name, os.environ.get(cache.ENV))] = name
+                running[pool.submit(_run_in_worker, name, os.environ.get(cache.ENV),
+                                    replacements)] = name
             if not running:  # the pool is idle: a study with its own executor, here
                 name = next((n for n in waiting if ready(n)), waiting[0])
                 waiting.remove(name)
