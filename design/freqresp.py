@@ -6,7 +6,7 @@ splits the triangular ``T`` into a block-diagonal form ``T = Y D Y^-1``
 (Bavely & Stewart, "An algorithm for computing reducing subspaces by block
 diagonalization", SIAM J. Numer. Anal. 1979): ``Y`` is unit upper triangular
 and a group of eigenvalues is split off only where the decoupling Sylvester
-solution stays below :data:`_DECOUPLING_BOUND`, so ``Y`` is well conditioned,
+solution stays below :data:`_DECOUPLING_BOUND`, so ``Y`` stays usably conditioned,
 and nearly coincident or defective eigenvalues (rigid-body double
 integrators) stay together in one triangular diagonal block of ``D``, where
 they are solved by back substitution and stay exact. Solving
@@ -39,7 +39,12 @@ from arcsec.design.lti import abcd, rigid_tolerance
 
 #: Largest entry (dimensionless) of a decoupling solution ``X`` that splits a group of
 #: eigenvalues of the Schur form off from the rest; a larger one keeps them in one block.
-_DECOUPLING_BOUND = 100.0
+#: It bounds the conditioning of ``Y`` (the unrefined scan's error grows with it; the
+#: refined values do not, refinement being against ``A``). At 100, the six-body IOG closed
+#: loop (69 states) kept 52 eigenvalues in one block, solved by back substitution at every
+#: frequency; at 1e4 only its 6 rigid-body eigenvalues stay together, a 3000-point scan
+#: takes 6 ms instead of 55 ms, and its error against LU is 1.2e-10 either way.
+_DECOUPLING_BOUND = 1e4
 #: Iterative refinement stops once a correction is at most this fraction of the state
 #: (max norm): the next one would be below rounding, since refinement in fixed precision
 #: contracts the error by about the solver's relative accuracy per step.
