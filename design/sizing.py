@@ -336,21 +336,17 @@ def _grid_margins(plant: control.StateSpace, loop: PointingLoop,
             t = logm[k] / (logm[k] - logm[k + 1])
             value = Lw[k] * (1 - t) + Lw[k + 1] * t
             pm = min(pm, abs(180.0 - abs(math.degrees(np.angle(value)))))
-        up, down = math.inf, math.inf  # dB to the nearest phase crossover above / below |L| = 1
         im = Lw.imag
+        crossed = []  # Re L where the Nyquist curve crosses the real axis
         for k in np.flatnonzero((np.sign(im[:-1]) != np.sign(im[1:])) & (Lw.real[:-1] < 0)):
             t = im[k] / (im[k] - im[k + 1])
-            value = Lw[k].real * (1 - t) + Lw[k + 1].real * t
-            if value < 0:
-                db = -20 * math.log10(-value)
-                up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
+            crossed.append(Lw[k].real * (1 - t) + Lw[k + 1].real * t)
         if np.min(np.abs(open_poles), initial=math.inf) > first.origin_tol:
             t0 = T.at(0.0)
-            l0 = (t0 / (1.0 - t0)).real
-            if l0 < 0:
-                db = -20 * math.log10(-l0)
-                up, down = (min(up, db), down) if db > 0 else (up, min(down, -db))
-        rows.append((min(up, down), pm, 1.0 / disk_peak(T, w)))
+            crossed.append((t0 / (1.0 - t0)).real)  # the real axis at w = 0
+        # dB to the nearest phase crossover above or below |L| = 1, whichever is nearer
+        gm = min((abs(20 * math.log10(-v)) for v in crossed if v < 0), default=math.inf)
+        rows.append((gm, pm, 1.0 / disk_peak(T, w)))
     return rows
 
 

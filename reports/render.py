@@ -15,6 +15,7 @@ version stamp go to appendices. Tables are laid out to fit the page by
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import hashlib
 import importlib.metadata
@@ -218,7 +219,6 @@ def render_html(outcomes: list[StudyOutcome]) -> str:
 
 def write_report(outcomes: list[StudyOutcome], out_dir: Path) -> dict[str, Path]:
     """Write ``report.html`` and ``report.pdf`` into ``out_dir`` atomically."""
-
     out_dir = Path(out_dir)
     html = render_html(outcomes)
     html_path, pdf_path = out_dir / "report.html", out_dir / "report.pdf"
@@ -242,19 +242,21 @@ def _pdf(html: str, out_dir: Path) -> bytes:
     """
     import weasyprint
 
-    from arcsec.studies.framework.cache import cache_dir
+    from arcsec.studies.framework.cache import reports_dir
 
     base_url = str(Path(out_dir).resolve())
     key = hashlib.sha256(f"weasyprint {weasyprint.__version__}\n{base_url}\n{html}".encode()
                          ).hexdigest()
-    folder = cache_dir() / "reports"
+    folder = reports_dir()
     stored = folder / f"{key[:32]}.pdf"
     try:
         pdf = stored.read_bytes()
-        os.utime(stored)
-        return pdf
     except OSError:
-        pass
+        pdf = None
+    if pdf is not None:
+        with contextlib.suppress(OSError):  # newest first when old ones are pruned
+            os.utime(stored)
+        return pdf
     # WeasyPrint warns once per SVG style property it reads itself (thousands): keep errors
     log = logging.getLogger("weasyprint")
     level = log.level

@@ -318,3 +318,9 @@ def test_a_report_from_the_same_results_reuses_its_pdf(tmp_path, monkeypatch):
     # another page (here another output folder, which its links resolve in) renders anew
     with pytest.raises(AssertionError, match="rendered again"):
         render.write_report(outcomes, tmp_path / "b")
+    # and so does the same page once the cache is cleared
+    from arcsec.studies.framework import cache
+
+    cache.clear()
+    with pytest.raises(AssertionError, match="rendered again"):
+        render.write_report(outcomes, tmp_path / "a")

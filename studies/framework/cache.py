@@ -288,6 +288,11 @@ def store(key: str, result: StudyResult) -> None:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
+def reports_dir() -> Path:
+    """Where rendered report PDFs are kept (:func:`reports.render.write_report`)."""
+    return cache_dir() / "reports"
+
+
 def _timing_file(name: str) -> Path:
     return cache_dir() / "timings" / f"{name}.txt"
 
@@ -322,10 +327,12 @@ def info() -> dict:
 
 
 def clear() -> int:
-    """Delete the cached results and sweep stores; the number of entries removed."""
+    """Delete the cached results and sweep stores (and the study timings and rendered PDFs
+    kept beside them); the number of result entries and sweep stores removed."""
     root = cache_dir()
     removed = 0
-    shutil.rmtree(root / "timings", ignore_errors=True)
+    for sub in ("timings", "reports"):  # hints and renderings, not counted as entries
+        shutil.rmtree(root / sub, ignore_errors=True)
     for sub in ("results", "sweeps"):
         if (root / sub).is_dir():
             for p in (root / sub).iterdir():

@@ -143,6 +143,7 @@ def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | 
                 waiting.remove(name)
                 finish(run_named(name, use_cache=True))
                 continue
+            broken = None
             for future in wait(running, return_when=FIRST_COMPLETED).done:
                 name = running.pop(future)
                 try:
@@ -150,14 +151,13 @@ def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | 
                 except Exception as exc:  # noqa: BLE001 - a lost worker fails its study only
                     detail = "".join(traceback.format_exception_only(type(exc), exc)).strip()
                     finish(StudyOutcome(name, None, f"worker process failed: {detail}"))
-                    if isinstance(exc, BrokenProcessPool):  # its other studies are lost too
-                        for other in running.values():
-                            finish(StudyOutcome(other, None, "worker pool broke while it ran: "
-                                                f"{detail}"))
-                        running.clear()
-                        pool.shutdown(wait=True, cancel_futures=True)
-                        pool = new_pool()
-                        break
+                    broken = detail if isinstance(exc, BrokenProcessPool) else broken
+            if broken is not None:  # the studies still running in the pool are lost too
+                for other in running.values():
+                    finish(StudyOutcome(other, None, f"worker pool broke while it ran: {broken}"))
+                running.clear()
+                pool.shutdown(wait=True, cancel_futures=True)
+                pool = new_pool()
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     return [done[n] for n in names]
