@@ -15,6 +15,7 @@ version stamp go to appendices. Tables are laid out to fit the page by
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import datetime
 import hashlib
@@ -36,7 +37,7 @@ from arcsec.reports.format import Cell, cell
 from arcsec.reports.labels import tidy
 from arcsec.reports.markup import blocks, first_paragraph, inline, to_html
 from arcsec.reports.tables import SUMMARY_CHARS, Layout, layout
-from arcsec.studies.framework.figures import figure_svg
+from arcsec.studies.framework.figures import figure_png, figure_svg
 from arcsec.studies.framework.io import atomic_write
 from arcsec.studies.framework.runner import StudyOutcome
 
@@ -74,6 +75,8 @@ class FigureView:
     anchor: str
     svg: markupsafe.Markup
     caption: str
+    #: The raster copy as a ``data:`` URI for the PDF (None: the PDF draws the SVG).
+    png: str | None = None
 
 
 @dataclass
@@ -150,8 +153,11 @@ def _figure(study: str, key: str, fig, count: _Numbering) -> FigureView:
     # matplotlib names the elements of every figure alike (figure_1, clip0, glyphs):
     # prefix the ids and their references so they are unique in the page
     svg = re.sub(r'(\bid="|href="#|url\(#)([^")]+)', rf"\1{anchor}-\2", figure_svg(fig))
+    png = figure_png(fig)
     return FigureView(count.figure, anchor, markupsafe.Markup(svg),
-                      figure_caption(fig, tidy(key)))
+                      figure_caption(fig, tidy(key)),
+                      None if png is None else
+                      "data:image/png;base64," + base64.b64encode(png).decode())
 
 
 def _table(study: str, key: str, caption: str, frame: pd.DataFrame, count: _Numbering,
@@ -206,24 +212,33 @@ def _summary_view(outcomes: list[StudyOutcome], count: _Numbering) -> dict:
     return view
 
 
-def render_html(outcomes: list[StudyOutcome]) -> str:
-    """The report page for the given outcomes (failed studies are shown with their error)."""
+def _context(outcomes: list[StudyOutcome]) -> dict:
+    """The template's values for the given outcomes."""
     count = _Numbering()
     page_one = _summary_view(outcomes, count)
     board = scoreboard.build(outcomes)
     sections = [_section(o, count) for o in outcomes]
-    return _TEMPLATE.render(summary=page_one, board=board, sections=sections,
-                            stamp=version_stamp(), seeds=scoreboard.SEEDS,
-                            failed=[o for o in outcomes if o.result is None])
+    return {"summary": page_one, "board": board, "sections": sections,
+            "stamp": version_stamp(), "seeds": scoreboard.SEEDS,
+            "failed": [o for o in outcomes if o.result is None]}
+
+
+def render_html(outcomes: list[StudyOutcome], raster: bool = False) -> str:
+    """The report page for the given outcomes (failed studies are shown with their error).
+
+    ``raster``: the figures as their PNG copies (the page the PDF is made from),
+    else as inline SVG (the HTML report)."""
+    return _TEMPLATE.render(**_context(outcomes), raster=raster)
 
 
 def write_report(outcomes: list[StudyOutcome], out_dir: Path) -> dict[str, Path]:
-    """Write ``report.html`` and ``report.pdf`` into ``out_dir`` atomically."""
+    """Write ``report.html`` (vector figures) and ``report.pdf`` (the same page with the
+    figures' PNG copies) into ``out_dir`` atomically."""
     out_dir = Path(out_dir)
-    html = render_html(outcomes)
+    context = _context(outcomes)
     html_path, pdf_path = out_dir / "report.html", out_dir / "report.pdf"
-    atomic_write(html_path, html.encode())
-    atomic_write(pdf_path, _pdf(html, out_dir))
+    atomic_write(html_path, _TEMPLATE.render(**context, raster=False).encode())
+    atomic_write(pdf_path, _pdf(_TEMPLATE.render(**context, raster=True), out_dir))
     return {"html": html_path, "pdf": pdf_path}
 
 

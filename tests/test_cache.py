@@ -104,7 +104,7 @@ def test_a_cached_result_writes_byte_identical_files(cache_here, study):
     assert hit is not None
     assert _outputs(runner.StudyOutcome(study, hit)) == _outputs(fresh)
     files = sorted(p.name for p in (cache_here / "results" / key).iterdir())
-    assert all(Path(f).suffix in (".json", ".nc", ".svg") for f in files), files
+    assert all(Path(f).suffix in (".json", ".nc", ".svg", ".png") for f in files), files
 
 
 def test_the_report_page_of_a_cached_result_is_that_of_the_fresh_one(cache_here):
@@ -113,7 +113,10 @@ def test_the_report_page_of_a_cached_result_is_that_of_the_fresh_one(cache_here)
     fresh = runner.run_named("crew-spectrum", use_cache=True)
     hit = cache.load(cache.cache_key("crew-spectrum", fresh.result.config))
     assert isinstance(next(iter(hit.figures.values())), str)  # the SVG text, no figure
-    assert render_html([runner.StudyOutcome("crew-spectrum", hit)]) == render_html([fresh])
+    for raster in (False, True):  # the HTML report (SVG) and the PDF's page (PNG)
+        assert (render_html([runner.StudyOutcome("crew-spectrum", hit)], raster)
+                == render_html([fresh], raster))
+    assert "data:image/png;base64," in render_html([fresh], raster=True)
 
 
 def test_a_pickle_in_the_cache_folder_is_never_loaded(cache_here, tmp_path):

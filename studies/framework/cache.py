@@ -14,10 +14,12 @@ anyway, in formats that are parsed, never executed:
   captions, figure names) and the SHA-256 of every other file, plus a SHA-256
   of its own body;
 * ``table-<name>.nc``: each table, typed and columnar (:mod:`arcsec.studies.framework.table_codec`);
-* ``figure-<name>.svg``: each figure's SVG text.
+* ``figure-<n>.svg`` and ``figure-<n>.png``: each figure's SVG text and the raster
+  copy the PDF embeds (:func:`arcsec.studies.framework.figures.figure_png`).
 
 The entry is rebuilt into a :class:`~arcsec.studies.framework.base.StudyResult` whose figures
-are SVG text (:func:`arcsec.studies.framework.figures.figure_svg` accepts either). An entry
+are :class:`~arcsec.studies.framework.figures.StoredFigure` (SVG text with the PNG
+beside; :func:`arcsec.studies.framework.figures.figure_svg` accepts either). An entry
 that fails to parse, has another schema version or a digest mismatch is
 discarded with one warning line and the study recomputed. A cache folder
 that cannot be read or written is skipped with one warning: the study's
@@ -54,7 +56,7 @@ from arcsec.studies.framework.notices import warn
 
 _ROOT = Path(__file__).resolve().parents[2]
 #: Version of the entry layout; an entry of another version is discarded.
-SCHEMA = 2
+SCHEMA = 3
 #: Libraries whose version enters every key: an upgrade can change the numbers.
 LIBRARIES = ("numpy", "scipy", "control", "casadi", "cvxpy")
 ENV = "ARCSEC_CACHE_DIR"
@@ -166,7 +168,7 @@ _STRUCTURED = ("tables", "figures", "comparisons")
 
 def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
     """The files of the cache entry of ``result`` (file name -> bytes)."""
-    from arcsec.studies.framework.figures import caption_parts, figure_svg
+    from arcsec.studies.framework.figures import caption_parts, figure_png, figure_svg
     from arcsec.studies.framework.table_codec import encode_table
 
     files = {}
@@ -175,8 +177,11 @@ def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
     tables = dict(zip(result.tables, files, strict=True))
     figures = {}
     for name, fig in result.figures.items():
-        figures[name] = f"figure-{len(figures)}.svg"
-        files[figures[name]] = figure_svg(fig).encode()
+        figures[name] = f"figure-{len(figures)}"
+        files[f"{figures[name]}.svg"] = figure_svg(fig).encode()
+        png = figure_png(fig)
+        if png is not None:
+            files[f"{figures[name]}.png"] = png
     scalars = {f.name: getattr(result, f.name) for f in dataclasses.fields(StudyResult)
                if f.name not in _STRUCTURED}
     body = _tagged({
@@ -184,8 +189,8 @@ def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
         "comparisons": [dataclasses.asdict(c) for c in result.comparisons],
         "tables": [[name, caption, tables[name]]
                    for name, (caption, _) in result.tables.items()],
-        "figures": [[name, file, list(caption_parts(result.figures[name]))]
-                    for name, file in figures.items()],
+        "figures": [[name, stem, list(caption_parts(result.figures[name]))]
+                    for name, stem in figures.items()],
         "files": {name: _sha(data) for name, data in files.items()},
     })
     files["entry.json"] = json.dumps({"sha256": _sha(_canonical(body)), "body": body},
@@ -218,8 +223,9 @@ def decode_entry(key: str, folder: Path) -> StudyResult:
     result.comparisons = [SeedComparison(**c) for c in body["comparisons"]]
     for name, caption, file in body["tables"]:
         result.add_table(name, caption, decode_table(data[file]))
-    for name, file, parts in body["figures"]:
-        result.figures[name] = StoredFigure(data[file].decode(), tuple(parts))
+    for name, stem, parts in body["figures"]:
+        result.figures[name] = StoredFigure(data[f"{stem}.svg"].decode(), tuple(parts),
+                                            data.get(f"{stem}.png"))
     return result
 
 

@@ -39,6 +39,29 @@ def figure_svg(fig) -> str:
     return text
 
 
+#: Resolution (dots per inch) of the raster copy of a figure the PDF embeds.
+PNG_DPI = 150
+
+
+def figure_png(fig) -> bytes | None:
+    """The figure as PNG bytes at :data:`PNG_DPI`, without a software stamp (deterministic).
+
+    The PDF embeds this raster copy: WeasyPrint draws an SVG figure element by
+    element, about a second per figure, a PNG in milliseconds. ``fig`` is a
+    matplotlib figure, a :class:`StoredFigure` (its stored PNG) or bare SVG text
+    (None: the PDF then draws the SVG). The first rendering is kept on the figure.
+    """
+    if isinstance(fig, str):
+        return getattr(fig, "png", None)
+    cached = getattr(fig, "_arcsec_png", None)
+    if cached is None:
+        figure_svg(fig)  # the SVG is drawn first, so both show the same layout
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=PNG_DPI, metadata={"Software": None})
+        cached = fig._arcsec_png = buf.getvalue()
+    return cached
+
+
 def sweep_figure(x, curves: dict[str, list[float]], xlabel: str, ylabel: str, title: str,
                  requirement: float | None = 1.0, logy: bool = True, seed_points=()):
     """A sweep plot: one curve per label, the requirement line and the seed's points.
@@ -65,13 +88,16 @@ def sweep_figure(x, curves: dict[str, list[float]], xlabel: str, ylabel: str, ti
 
 class StoredFigure(str):
     """A figure rebuilt from the cache: its SVG text, with the caption parts read from the
-    live figure when it was stored (:func:`caption_parts`), since SVG text has no axes."""
+    live figure when it was stored (:func:`caption_parts`), since SVG text has no axes,
+    and its PNG copy (:func:`figure_png`)."""
 
     parts: tuple[str, str]
+    png: bytes | None
 
-    def __new__(cls, svg: str, parts: tuple[str, str]):
+    def __new__(cls, svg: str, parts: tuple[str, str], png: bytes | None = None):
         obj = super().__new__(cls, svg)
         obj.parts = (str(parts[0]), str(parts[1]))
+        obj.png = png
         return obj
 
 
