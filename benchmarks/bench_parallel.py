@@ -3,10 +3,12 @@
 The same payload-sensitivity chunks (24 telescopes per IPS option, 2 per
 chunk: 36 chunks, 72 designs) run in one process, on the local pool with 2
 workers and on a Dask ``LocalCluster`` of 2 single-threaded worker processes
-on 127.0.0.1. Pool and cluster are started and warmed by a short sweep first;
-their workers are then reused by every chunk and by the timed sweep, so the
-start-up is paid once and reported on its own. Each parallel run must store
-files bit-identical to the one-process run.
+on 127.0.0.1 (statistical profiler off, :func:`timing.compute_cluster`). Pool
+and cluster are started and warmed by a short sweep first; their workers are
+then reused by every chunk and by the timed sweeps, so the start-up is paid
+once and reported on its own. The three runs are repeated :data:`ROUNDS` times,
+interleaved, and each keeps its best time. Each parallel run must store files
+bit-identical to the one-process run.
 
 Speed-up = one-process time / parallel time in the same run; parallel
 efficiency = speed-up / 2 workers. Targets on a quiet machine: speed-up
@@ -16,9 +18,12 @@ average is printed beside: on a shared machine the speed-up is a lower bound.
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import time
+
+from timing import compute_cluster
 
 from arcsec.studies.framework.sweep_exec import run_chunks
 from arcsec.studies.ips import payload_sensitivity as ps
@@ -26,6 +31,8 @@ from arcsec.studies.ips.payload_metrics import evaluate_chunk
 
 SWEEP = ps.Config(n_per_option=24, chunk_size=2)
 WORKERS = 2
+#: Interleaved repeats of the three runs; each executor's best time is kept.
+ROUNDS = 2
 TARGETS = {"local": 1.7, "dask": 1.6}
 
 
@@ -38,24 +45,27 @@ def _timed(chunks, **executor) -> tuple[float, list[bytes]]:
 
 
 def cases() -> list[dict]:
-    from distributed import LocalCluster
-
     chunks = ps.sweep_chunks(SWEEP)
     designs = SWEEP.n_per_option * 3
     warm = chunks[:WORKERS]
-    t_serial, reference = _timed(chunks, executor="serial")
-    runs = {"local": {"executor": "local", "workers": WORKERS}}
+    runs = {"serial": {"executor": "serial"},
+            "local": {"executor": "local", "workers": WORKERS}}
+    startup, best, stored = {}, {}, {}
     start = time.perf_counter()
     _timed(warm, **runs["local"])
-    startup = {"local": time.perf_counter() - start}
-    timed = {"local": _timed(chunks, **runs["local"])}
+    startup["local"] = time.perf_counter() - start
     start = time.perf_counter()
-    with LocalCluster(n_workers=WORKERS, threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address=None) as cluster:
+    with compute_cluster(WORKERS) as cluster:
         runs["dask"] = {"executor": "dask", "scheduler": cluster}
         _timed(warm, **runs["dask"])
         startup["dask"] = time.perf_counter() - start
-        timed["dask"] = _timed(chunks, **runs["dask"])
+        for _ in range(ROUNDS):  # interleaved, so a busy minute hits every executor alike
+            for name, executor in runs.items():
+                t, files = _timed(chunks, **executor)
+                best[name] = min(best.get(name, math.inf), t)
+                stored.setdefault(name, files)
+    t_serial, reference = best["serial"], stored["serial"]
+    timed = {name: (best[name], stored[name]) for name in ("local", "dask")}
     load = os.getloadavg()[0]
     rows = []
     for name, label in (("local", "local pool"), ("dask", "Dask LocalCluster")):

@@ -2,7 +2,8 @@
 
 Throughput: the study's own chunks (48 designs, 16 per IPS option, 2 per
 chunk) in one process, on the local pool with 2 workers and on a Dask
-``LocalCluster`` with 2 single-threaded worker processes. Pool and cluster
+``LocalCluster`` with 2 single-threaded worker processes (profiler off,
+:func:`timing.compute_cluster`). Pool and cluster
 are warmed first (the fork server imports the chunk module once per session,
 Dask workers on their first task); that start-up is reported separately.
 The three runs must store bit-identical chunk files. The machine's load
@@ -26,7 +27,7 @@ import tempfile
 import time
 
 import numpy as np
-from timing import best_of, floor_per_call
+from timing import best_of, compute_cluster, floor_per_call
 
 from arcsec.design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
 from arcsec.plants.ips.gains import table_gains
@@ -54,16 +55,13 @@ def _timed_sweep(chunks, **executor) -> tuple[float, list[bytes]]:
 
 
 def _throughput_rows() -> list[dict]:
-    from distributed import LocalCluster
-
     chunks = ps.sweep_chunks(THROUGHPUT)
     n = THROUGHPUT.n_per_option * 3
     warm = chunks[:2]
     t_serial, reference = _timed_sweep(chunks, executor="serial")
     t_warm_local, _ = _timed_sweep(warm, executor="local", workers=2)
     t_local, local = _timed_sweep(chunks, executor="local", workers=2)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster:
+    with compute_cluster(2) as cluster:
         t_warm_dask, _ = _timed_sweep(warm, executor="dask", scheduler=cluster)
         t_dask, dask = _timed_sweep(chunks, executor="dask", scheduler=cluster)
     iog = OptionModel.load("iog", THROUGHPUT.iog_bandwidth_hz, (0.2, 100.0))

@@ -9,6 +9,7 @@ compared with, so both see the same load.
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 
@@ -32,3 +33,32 @@ def floor_per_call(fn, match_s: float, repeats: int = 3) -> float:
             fn()
 
     return best_of(batch, repeats)[0] / calls
+
+
+#: Dask settings for CPU-bound chunks (each also an environment variable, e.g.
+#: ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False``, for a cluster started by hand):
+#: the statistical profiler samples the task thread's stack every 10 ms and the event
+#: loop's watchdog ticks every 20 ms, each taking the GIL from the task; the system and
+#: memory monitors poll psutil twice a second; distributed's nanny sets glibc's
+#: ``MALLOC_TRIM_THRESHOLD_`` to 64 kB, so freed numpy temporaries go back to the
+#: operating system and are faulted in again on the next allocation.
+COMPUTE_SETTINGS = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "5s",
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": 2 ** 30,
+}
+
+
+@contextlib.contextmanager
+def compute_cluster(workers: int):
+    """A Dask ``LocalCluster`` of ``workers`` single-threaded worker processes on 127.0.0.1,
+    set up for CPU-bound tasks (:data:`COMPUTE_SETTINGS`)."""
+    import dask
+    from distributed import LocalCluster
+
+    with (dask.config.set(COMPUTE_SETTINGS),
+          LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                       host="127.0.0.1", dashboard_address=None) as cluster):
+        yield cluster

@@ -22,7 +22,9 @@ go on, so the workers need no shared file system.
   cluster (an address such as ``tcp://HOST:PORT``, or a cluster object); the
   workers must be able to import ``fn``'s module; when the cluster has had no
   worker for ``worker_timeout_s`` the sweep stops with :class:`SweepStalled`
-  (the stored chunks are kept for a resume);
+  (the stored chunks are kept for a resume); chunks are CPU-bound, so start the
+  workers with Dask's statistical profiler off and its monitors slowed (the
+  settings and why: ``benchmarks/timing.py``, ``COMPUTE_SETTINGS``);
 * ``executor="serial"``: in this process.
 
 Every chunk runs with single-threaded BLAS (``threadpoolctl``: in this
