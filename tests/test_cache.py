@@ -119,6 +119,19 @@ def test_the_report_page_of_a_cached_result_is_that_of_the_fresh_one(cache_here)
     assert "data:image/png;base64," in render_html([fresh], raster=True)
 
 
+def test_an_entry_keeps_the_order_of_the_settings_and_parameter_files(tmp_path):
+    from arcsec.studies.framework.base import StudyResult
+
+    result = StudyResult("toy", "Toy", (), {"zeta": 1, "alpha": 2.5, "mid": "x"},
+                         param_files={"two-body": {"path": "b", "sha256": "0"},
+                                      "iog": {"path": "a", "sha256": "1"}})
+    for name, data in cache.encode_entry("k", result).items():
+        (tmp_path / name).write_bytes(data)
+    back = cache.decode_entry("k", tmp_path)
+    assert list(back.config) == ["zeta", "alpha", "mid"] and back.config == result.config
+    assert list(back.param_files) == ["two-body", "iog"]
+
+
 def test_a_pickle_in_the_cache_folder_is_never_loaded(cache_here, tmp_path):
     marker = tmp_path / "code-ran"
 

@@ -56,7 +56,7 @@ from arcsec.studies.framework.notices import warn
 
 _ROOT = Path(__file__).resolve().parents[2]
 #: Version of the entry layout; an entry of another version is discarded.
-SCHEMA = 3
+SCHEMA = 4
 #: Libraries whose version enters every key: an upgrade can change the numbers.
 LIBRARIES = ("numpy", "scipy", "control", "casadi", "cvxpy")
 ENV = "ARCSEC_CACHE_DIR"
@@ -191,6 +191,10 @@ def encode_entry(key: str, result: StudyResult) -> dict[str, bytes]:
                    for name, (caption, _) in result.tables.items()],
         "figures": [[name, stem, list(caption_parts(result.figures[name]))]
                     for name, stem in figures.items()],
+        # JSON objects are stored with sorted keys: the order of each dict field's keys
+        # (a study's settings in their Config order), so a hit equals the fresh result
+        "key_order": {name: list(value) for name, value in scalars.items()
+                      if isinstance(value, dict)},
         "files": {name: _sha(data) for name, data in files.items()},
     })
     files["entry.json"] = json.dumps({"sha256": _sha(_canonical(body)), "body": body},
@@ -219,7 +223,10 @@ def decode_entry(key: str, folder: Path) -> StudyResult:
         if _sha(data[name]) != digest:
             raise ValueError(f"{name}: digest mismatch")
     body = _untagged(body)
-    result = StudyResult(**body["result"])
+    scalars = body["result"]
+    for name, keys in body["key_order"].items():
+        scalars[name] = {k: scalars[name][k] for k in keys}
+    result = StudyResult(**scalars)
     result.comparisons = [SeedComparison(**c) for c in body["comparisons"]]
     for name, caption, file in body["tables"]:
         result.add_table(name, caption, decode_table(data[file]))
