@@ -100,6 +100,9 @@ class StoredFigure(str):
         obj.png = png
         return obj
 
+    def __reduce__(self):  # pickled to and from report workers with its parts and PNG
+        return StoredFigure, (str(self), self.parts, self.png)
+
 
 def _distinct(texts) -> list[str]:
     return list(dict.fromkeys(t.strip() for t in texts if t and t.strip()))

@@ -49,7 +49,8 @@ def _run_in_worker(name: str, cache_folder: str | None,
                    replacements: tuple[str, ...]) -> StudyOutcome:
     """Run ``name`` in a pool worker with the caller's cache folder and replacing parameter
     files (workers fork from a server started once, whose state may be older than the
-    caller's)."""
+    caller's); its figures come back as the SVG, caption parts and PNG the cache stores
+    (:func:`_as_stored`)."""
     from arcsec.plants.registry import replacing_params
     from arcsec.studies.framework import progress
     from arcsec.studies.framework.sweep_exec import shutdown_pools
@@ -63,9 +64,28 @@ def _run_in_worker(name: str, cache_folder: str | None,
         with contextlib.ExitStack() as files:
             for path in replacements:
                 files.enter_context(replacing_params(path))
-            return run_named(name, use_cache=True)
+            return _as_stored(run_named(name, use_cache=True))
     finally:
         shutdown_pools()  # a dependency's sweep pool, started here, would keep us from ending
+
+
+def _as_stored(outcome: StudyOutcome) -> StudyOutcome:
+    """``outcome`` with each figure as a :class:`StoredFigure`: a matplotlib figure sent to
+    another process is drawn again there, and a layout engine can move its axes slightly
+    on a redraw, so the report page (and the key of its rendered PDF) would differ from
+    the one drawn from the cache."""
+    from arcsec.studies.framework.figures import (
+        StoredFigure,
+        caption_parts,
+        figure_png,
+        figure_svg,
+    )
+
+    if outcome.result is not None:
+        outcome.result.figures = {
+            key: StoredFigure(figure_svg(fig), caption_parts(fig), figure_png(fig))
+            for key, fig in outcome.result.figures.items()}
+    return outcome
 
 
 def _priority(names: Sequence[str]) -> dict[str, tuple]:
