@@ -68,8 +68,8 @@ def cell(value) -> Cell:
         return Cell(str(value), numeric=True)
     if isinstance(value, numbers.Real):
         value = float(value)
-        if math.isnan(value):
-            return Cell(MISSING, numeric=True, footnote=MISSING)
+        if math.isnan(value):  # aligned by its column, like None: the cache stores both alike
+            return Cell(MISSING, footnote=MISSING)
         if math.isinf(value):
             return Cell(INFINITE if value > 0 else "−" + INFINITE, numeric=True,
                         footnote=INFINITE)

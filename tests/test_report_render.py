@@ -52,6 +52,7 @@ def test_cells_say_what_they_are():
     assert not cell(True).numeric and cell(3).numeric
     for missing in (float("nan"), None, "nan"):
         assert cell(missing).text == "n/a" and cell(missing).footnote == "n/a"
+        assert not cell(missing).numeric  # a missing cell is aligned by its column
     assert cell(math.inf).text == "∞" and cell(math.inf).footnote == "∞"
     assert cell("Solve_Succeeded").text == "Solve Succeeded"
     assert cell("iog-telescope").text == "iog-telescope"
@@ -281,6 +282,16 @@ def test_sections_render_readable_tables_and_escape_everything():
     # every table sits in a horizontally scrolling container
     assert html.count("<table") == len(re.findall(r'<div class="scroll"[^>]*>\s*<table',
                                                   html))
+
+
+def test_a_missing_value_lays_out_alike_as_nan_or_none():
+    # a live table has NaN where a row lacks a value; the cache gives None back
+    live = pd.DataFrame({"row": ["a", "b"], "certified": [float("nan"), True],
+                         "empty": [float("nan"), float("nan")], "x": [1.0, float("nan")]},
+                        dtype=object)
+    stored = live.astype(object).where(live.notna(), None)
+    assert layout(live) == layout(stored)
+    assert layout(live).parts[0].right == [False, False, False, True]
 
 
 def test_figure_caption_says_what_is_plotted():
