@@ -3,7 +3,7 @@
 The same payload-sensitivity chunks (24 telescopes per IPS option, 2 per
 chunk: 36 chunks, 72 designs) run in one process, on the local pool with 2
 workers and on a Dask ``LocalCluster`` of 2 single-threaded worker processes
-on 127.0.0.1 (statistical profiler off, :func:`timing.compute_cluster`). Pool
+on 127.0.0.1 (set up for CPU-bound tasks, :func:`timing.compute_cluster`). Pool
 and cluster are started and warmed by a short sweep first; their workers are
 then reused by every chunk and by the timed sweeps, so the start-up is paid
 once and reported on its own. The three runs are repeated :data:`ROUNDS` times,

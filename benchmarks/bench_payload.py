@@ -2,8 +2,8 @@
 
 Throughput: the study's own chunks (48 designs, 16 per IPS option, 2 per
 chunk) in one process, on the local pool with 2 workers and on a Dask
-``LocalCluster`` with 2 single-threaded worker processes (profiler off,
-:func:`timing.compute_cluster`). Pool and cluster
+``LocalCluster`` with 2 single-threaded worker processes (set up for
+CPU-bound tasks, :func:`timing.compute_cluster`). Pool and cluster
 are warmed first (the fork server imports the chunk module once per session,
 Dask workers on their first task); that start-up is reported separately.
 The three runs must store bit-identical chunk files. The machine's load

@@ -1,7 +1,8 @@
 """Render study outcomes to one self-contained HTML file and a PDF of the same page.
 
-The HTML carries its CSS inline and is readable offline; the PDF comes from the
-same HTML through WeasyPrint with a print stylesheet and page numbers. Both are
+The HTML carries its CSS inline and is readable offline, its figures as inline SVG;
+the PDF comes from the same page with the figures' PNG copies, through WeasyPrint with
+a print stylesheet and page numbers. Both are
 written to a temporary file and renamed, so an interrupted run leaves the
 previous report intact. Jinja2 autoescaping is on for every value.
 
@@ -247,7 +248,7 @@ _PDFS_KEPT = 4
 
 
 def _pdf(html: str, out_dir: Path) -> bytes:
-    """The PDF of the report page ``html`` (figures inline; links relative to ``out_dir``).
+    """The PDF of the report page ``html`` (figures embedded; links relative to ``out_dir``).
 
     WeasyPrint takes about a minute for the whole report, and its output is a function
     of the page, the folder its links resolve in and its own version, so the PDF is kept
@@ -272,7 +273,8 @@ def _pdf(html: str, out_dir: Path) -> bytes:
         with contextlib.suppress(OSError):  # newest first when old ones are pruned
             os.utime(stored)
         return pdf
-    # WeasyPrint warns once per SVG style property it reads itself (thousands): keep errors
+    # WeasyPrint warns once per SVG style property it reads itself (thousands, for a figure
+    # with no PNG copy): keep errors
     log = logging.getLogger("weasyprint")
     level = log.level
     log.setLevel(logging.ERROR)

@@ -24,16 +24,15 @@ def test_two_workers_give_the_serial_results_in_the_given_order(tmp_path, monkey
     assert sorted(o.name for o in seen) == sorted(CHEAP)
     assert all(o.result is not None for o in parallel)
     assert [outcome_json(o) for o in parallel] == [outcome_json(o) for o in serial]
-    # the report page of a study run in a worker is that of its cache entry (figures too)
-    from arcsec.reports.render import render_html
-    monkeypatch.setattr(runner, "_SESSION", {})
-    monkeypatch.setenv(cache.ENV, str(tmp_path / "parallel"))
-    stored = [runner.cached_outcome(n) for n in CHEAP]
-    assert render_html(parallel, raster=True) == render_html(stored, raster=True)
     # the workers used the caller's cache folder (not the fork server's), and timed each study
     monkeypatch.setenv(cache.ENV, str(tmp_path / "parallel"))
     assert all(cache.last_seconds(n) >= 0 for n in CHEAP)
     assert len(list((tmp_path / "parallel" / "results").iterdir())) == len(CHEAP)
+    # the report page of a study run in a worker is that of its cache entry (figures too)
+    from arcsec.reports.render import render_html
+    monkeypatch.setattr(runner, "_SESSION", {})
+    stored = [runner.cached_outcome(n) for n in CHEAP]
+    assert render_html(parallel, raster=True) == render_html(stored, raster=True)
 
 
 def test_dependencies_and_own_executors_are_read_from_the_study_modules():
