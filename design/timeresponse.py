@@ -70,7 +70,11 @@ MODAL_COND_LIMIT = 1e6
 MODAL_ERROR_LIMIT = 1e-10
 #: Runs of equal steps shorter than this are stepped elementwise instead of by lfilter.
 _SHORT_RUN = 32
+#: Reciprocal condition number below which "auto" treats ``A`` as singular (free modes).
+_SINGULAR_RCOND = 1e-10
 _METHODS = ("auto", "modal", "sequential")
+#: Sylvester solver for quasi-triangular (real Schur form) coefficients: no Schur forms redone.
+_TRSYL = scipy.linalg.lapack.get_lapack_funcs("trsyl", dtype=np.float64)
 
 
 @dataclass(frozen=True, eq=False)
@@ -410,7 +414,10 @@ def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray):
     basis = _modal_basis(T22)
     if basis.cond > MODAL_COND_LIMIT:
         return None
-    X = scipy.linalg.solve_sylvester(T11, -T22, -T12)
+    X, scale_x, info = _TRSYL(T11, T22, -T12, isgn=-1)  # T11 X - X T22 = -T12, both in Schur form
+    if info < 0:
+        raise RuntimeError(f"LAPACK trsyl rejected argument {-info}")
+    X = X / scale_x
     S, Sinv = np.eye(n), np.eye(n)
     S[:nf, nf:], Sinv[:nf, nf:] = X, -X
     Tm = scale[:, None] * (Z @ S)                       # x = Tm w
@@ -463,6 +470,21 @@ def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.n
         for j in range(end - start):
             x[start + j + 1] = d.phi @ x[start + j] + w[j]
     return x
+
+
+def _paths(A: np.ndarray, method: str) -> tuple[str, ...]:
+    """Propagations to try, in order, before the sequential one (always applicable).
+
+    "auto" tries "split" first when ``A`` is numerically singular (reciprocal
+    1-norm condition number of the balanced matrix below :data:`_SINGULAR_RCOND`):
+    free modes at the origin then make ``A`` defective and the full modal basis
+    useless, so its eigen-decomposition would be wasted. Otherwise "modal" first.
+    """
+    if method != "auto" or A.shape[0] == 0:
+        return ("modal",) if method == "modal" else ()
+    Ab = scipy.linalg.matrix_balance(A, permute=False)[0]
+    singular = np.linalg.cond(Ab, 1) > 1 / _SINGULAR_RCOND
+    return ("split", "modal") if singular else ("modal", "split")
 
 
 def _labels(sys, n: int, m: int, p: int) -> tuple[tuple[str, ...], ...]:
@@ -527,31 +549,34 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
 
     steps = _group_steps(t)
     span = float(t[-1] - t[0])
-    basis = _modal_basis(A) if method != "sequential" and n > 0 else None
-    modal = basis is not None and basis.cond <= MODAL_COND_LIMIT
-    if method == "modal" and not modal:
-        cond = basis.cond if basis is not None else float("nan")
-        raise ValueError(f"eigenvector condition number {cond:.3g} exceeds {MODAL_COND_LIMIT:.0e}; "
-                         "use method='sequential'")
+    if method == "modal" and n == 0:
+        raise ValueError("method='modal' needs at least one state; use method='sequential'")
 
     def acceptable(y, bound):
         peak = float(np.max(np.abs(y + u @ D.T), initial=0.0))
         return method != "auto" or bound <= MODAL_ERROR_LIMIT * peak
 
     y, x, label, bound = None, None, "sequential", float("nan")
-    if modal:
-        discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
-        y, x, zmax = _modal_outputs(basis, steps, discs, u, x0, C, return_states)
-        bound = modal_error_bound(basis, A, C, zmax, span, t.size - 1)
-        label = "modal"
-        if not acceptable(y, bound):
-            y = None
-    split = None if y is not None or method != "auto" or n == 0 else _split_free(A, B, C, x0)
-    if split is not None:
-        y, x, bound = split.simulate(steps, u, return_states, span)
-        label = "split"
-        if not acceptable(y, bound):
-            y = None
+    for path in _paths(A, method):
+        if path == "modal":
+            basis = _modal_basis(A)
+            if basis.cond > MODAL_COND_LIMIT:
+                if method == "modal":
+                    raise ValueError(f"eigenvector condition number {basis.cond:.3g} exceeds "
+                                     f"{MODAL_COND_LIMIT:.0e}; use method='sequential'")
+                continue
+            discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
+            y, x, zmax = _modal_outputs(basis, steps, discs, u, x0, C, return_states)
+            bound = modal_error_bound(basis, A, C, zmax, span, t.size - 1)
+        else:
+            split = _split_free(A, B, C, x0)
+            if split is None:
+                continue
+            y, x, bound = split.simulate(steps, u, return_states, span)
+        label = path
+        if acceptable(y, bound):
+            break
+        y = None
     if y is None:
         discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
         x = _propagate_sequential(steps, discs, u, x0)
@@ -569,6 +594,18 @@ def _input_indices(sys, inputs: Sequence[int | str], m: int) -> list[int]:
     idx = [names.index(i) if i in names else -1 if isinstance(i, str) else int(i) for i in inputs]
     if len(idx) != 3 or len(set(idx)) != 3 or not all(0 <= i < m for i in idx):
         raise ValueError(f"inputs must name 3 distinct input channels of {names}, got {inputs}")
+    return idx
+
+
+def _output_indices(sys, outputs: Sequence[int | str] | None, p: int) -> list[int]:
+    """Indices of the output channels ``outputs`` (indices or output names; None: all)."""
+    if outputs is None:
+        return list(range(p))
+    names = _labels(sys, 0, 0, p)[1]
+    idx = [names.index(o) if o in names else -1 if isinstance(o, str) else int(o)
+           for o in outputs]
+    if not all(0 <= i < p for i in idx):
+        raise ValueError(f"outputs must name output channels of {names}, got {outputs}")
     return idx
 
 
@@ -608,14 +645,19 @@ class ForceProfile(Protocol):
 
 def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
                      inputs: Sequence[int | str], x0=None, *, return_states: bool = False,
-                     method: str = "auto") -> TimeResponse:
+                     method: str = "auto",
+                     outputs: Sequence[int | str] | None = None) -> TimeResponse:
     """Exact response to a piecewise-linear force profile on ``t = 0, dt, ..., <= t_end`` (s).
 
     The force vector (N) along ``profile.direction`` drives the three input
-    channels ``inputs``; other inputs are zero. The profile knots (including both
+    channels ``inputs``; other inputs are zero, so only those three columns of
+    ``B`` and ``D`` enter the simulation. The profile knots (including both
     sides of each jump) are inserted into the simulation grid, so the response at
     every sample is exact wherever the knots fall; knots within ``1e-9 dt`` of a
     sample are moved onto it. At a jump the returned sample is the value just after it.
+    ``outputs`` restricts the simulated outputs to those asked for (a closed loop
+    with 50 outputs of which 2 are wanted costs about a third); the method and its
+    error bound are then chosen on these outputs alone.
 
     Parameters
     ----------
@@ -631,24 +673,30 @@ def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
         The three force input channels (indices or input names), in x, y, z order.
     x0, return_states, method
         As :func:`simulate_foh`.
+    outputs : sequence of int or str, optional
+        Output channels to simulate (indices or output names), in the order wanted;
+        default all.
 
     Returns
     -------
     TimeResponse
-        The response on the sample grid ``0, dt, ...`` (s).
+        The response on the sample grid ``0, dt, ...`` (s): ``y`` holds the
+        ``outputs`` (all by default), ``u`` every input channel.
 
     Raises
     ------
     ValueError
         If ``dt <= 0``, ``t_end < 0`` or either is not finite, the profile starts
-        before t = 0, or ``inputs`` do not name 3 distinct input channels.
+        before t = 0, ``inputs`` do not name 3 distinct input channels, or an entry of
+        ``outputs`` is not an output of ``sys``.
     """
     if not (dt > 0 and np.isfinite(dt) and t_end >= 0 and np.isfinite(t_end)):
         raise ValueError(f"need dt > 0 and t_end >= 0, got dt={dt}, t_end={t_end}")
     if profile.start_s < 0:
         raise ValueError(f"the profile starts before t = 0 (start_s = {profile.start_s})")
-    _, B, _, _ = abcd(sys)
+    A, B, C, D = abcd(sys)
     channels = _input_indices(sys, inputs, B.shape[1])
+    rows = _output_indices(sys, outputs, C.shape[0])
     grid = np.arange(int(np.floor(t_end / dt + 1e-9)) + 1) * dt
 
     knots = profile.breakpoints()
@@ -664,10 +712,16 @@ def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
     f_all = np.concatenate([profile.force(grid[free]), kf])
     order = np.argsort(t_all, kind="stable")
     t_all, f_all = t_all[order], f_all[order]
-    u = np.zeros((t_all.size, B.shape[1]))
-    u[:, channels] = f_all[:, None] * np.asarray(profile.direction)
+    force = f_all[:, None] * np.asarray(profile.direction)
 
-    full = simulate_foh(sys, t_all, u, x0, return_states=return_states, method=method)
-    rows = np.searchsorted(t_all, grid, side="right") - 1
-    return dataclasses.replace(full, t=grid, y=full.y[rows], u=full.u[rows],
-                               x=None if full.x is None else full.x[rows])
+    reduced = (A, B[:, channels], C[rows], D[np.ix_(rows, channels)])
+    full = simulate_foh(reduced, t_all, force, x0, return_states=return_states, method=method)
+    at = np.searchsorted(t_all, grid, side="right") - 1
+    u = np.zeros((grid.size, B.shape[1]))
+    u[:, channels] = force[at]
+    input_names, output_names, state_names = _labels(sys, A.shape[0], B.shape[1], C.shape[0])
+    return dataclasses.replace(full, t=grid, y=full.y[at], u=u,
+                               x=None if full.x is None else full.x[at],
+                               input_names=input_names,
+                               output_names=tuple(output_names[i] for i in rows),
+                               state_names=state_names)

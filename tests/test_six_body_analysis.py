@@ -86,6 +86,23 @@ def test_locus_points_equal_eig(iog_loop):
         assert np.max(np.abs(ours - ref) / np.maximum(np.abs(ref), 1)) < 1e-9
 
 
+def test_split_path_skips_the_full_eigendecomposition_of_a_singular_loop(monkeypatch):
+    """Free modes make the closed loop singular: 'auto' splits first and decomposes only the
+    rest block, instead of decomposing the whole (defective) matrix and discarding it."""
+    import arcsec.design.timeresponse as tr
+    from arcsec.plants.ips.crew import CrewMotionProfile
+    from arcsec.plants.ips.loops import CREW_INPUTS, calibrated, closed_ips
+
+    sizes = []
+    decompose = tr._modal_basis
+    monkeypatch.setattr(tr, "_modal_basis", lambda A: sizes.append(A.shape[0]) or decompose(A))
+    cl = closed_ips("iog", {}, 2.0, calibrated())
+    out = tr.simulate_profile(cl, CrewMotionProfile(amplitude_n=100.0), 2.0, 2e-3, CREW_INPUTS,
+                              outputs=("los_theta_x",))
+    assert out.method == "split"
+    assert len(sizes) == 1 and sizes[0] < cl.A.shape[0]
+
+
 def test_time_response_split_on_the_defective_six_body_loop():
     """The closed six-body loop is defective at the origin; 'split' stays exact and is chosen."""
     import control

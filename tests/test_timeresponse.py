@@ -196,6 +196,21 @@ def test_profile_direction_names_and_jump_sample():
         simulate_profile(sys, CrewMotionProfile(start_s=-0.1), 6.0, 0.1, (0, 1, 2))
 
 
+def test_profile_outputs_simulate_only_the_channels_asked_for():
+    mats = flexible(np.random.default_rng(5), n_modes=4)
+    sys = control.ss(*mats, inputs=["Fx", "Fy", "Fz"], outputs=["ex", "ey"])
+    profile = CrewMotionProfile(shape="A", direction=(0.6, 0.8, 0.0), start_s=0.7)
+    every = simulate_profile(sys, profile, 8.0, 0.01, ("Fx", "Fy", "Fz"))
+    one = simulate_profile(sys, profile, 8.0, 0.01, ("Fx", "Fy", "Fz"), outputs=("ey",))
+    assert one.output_names == ("ey",) and one.input_names == ("Fx", "Fy", "Fz")
+    np.testing.assert_array_equal(one.u, every.u)
+    assert peak_error(one.y[:, 0], every.y[:, 1]) < 1e-12
+    swapped = simulate_profile(sys, profile, 8.0, 0.01, (0, 1, 2), outputs=(1, 0))
+    assert peak_error(swapped.y, every.y[:, ::-1]) < 1e-12
+    with pytest.raises(ValueError, match="output channels of"):
+        simulate_profile(sys, profile, 8.0, 0.01, (0, 1, 2), outputs=("ez",))
+
+
 # --- result object and validation ------------------------------------------------------------
 
 def test_states_outputs_and_dataframe():

@@ -236,10 +236,9 @@ def peak_los_arcsec(closed, profile: CrewMotionProfile, t_end_s: float = 30.0,
     float
         Peak error, arcsec.
     """
-    r = simulate_profile(closed, profile, t_end_s, dt_s, CREW_INPUTS)
-    names = list(closed.output_labels)
-    e = r.y[:, [names.index("los_theta_x"), names.index("los_theta_y")]]
-    return float(np.max(np.linalg.norm(e, axis=1)) * ARCSEC_PER_RAD)
+    r = simulate_profile(closed, profile, t_end_s, dt_s, CREW_INPUTS,
+                         outputs=("los_theta_x", "los_theta_y"))
+    return float(np.max(np.linalg.norm(r.y, axis=1)) * ARCSEC_PER_RAD)
 
 
 def iog_peak_arcsec(look_angle_deg: float, bandwidth_hz: float, sa: SensorActuator,

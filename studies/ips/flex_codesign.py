@@ -247,9 +247,8 @@ def _joint(config: Config, sa) -> dict:
 
     def peak(x):
         closed = close_loop(*pieces(x))
-        r = simulate_profile(closed, profile, 15.0, 0.01, CREW_INPUTS)
-        names = list(closed.output_labels)
-        e = np.linalg.norm(r.y[:, [names.index(o) for o in t41.LOS[0]]], axis=1)
+        r = simulate_profile(closed, profile, 15.0, 0.01, CREW_INPUTS, outputs=t41.LOS[0])
+        e = np.linalg.norm(r.y, axis=1)
         return -math.log(float(e.max()) * ARCSEC_PER_RAD)
 
     cert = certificate_constraint(lambda x: closed_loop_matrices(*pieces(x))[0], s.n_free,
@@ -267,10 +266,8 @@ def _joint(config: Config, sa) -> dict:
     margins = [loop_margins(loop_transfer(plant, loop, "actuator", i), n_rigid=s.n_free,
                             allow_unstable=True) for i in range(3)]
     closed = close_loop(plant, loop)
-    r = simulate_profile(closed, profile, 30.0, 0.005, CREW_INPUTS)
-    names = list(closed.output_labels)
-    verified_peak = float(np.linalg.norm(r.y[:, [names.index(o) for o in t41.LOS[0]]],
-                                         axis=1).max()) * ARCSEC_PER_RAD
+    r = simulate_profile(closed, profile, 30.0, 0.005, CREW_INPUTS, outputs=t41.LOS[0])
+    verified_peak = float(np.linalg.norm(r.y, axis=1).max()) * ARCSEC_PER_RAD
     return {"interface_param_hz": s.frequency(p), "k_y_Nm_per_rad": s.stiffness(p, 1),
             "f_eq11_hz": math.sqrt(s.stiffness(p, 1) / row.j_eff) / (2 * math.pi),
             "bandwidth_hz": bw, "status": cd.status, "iterations": cd.iterations,

@@ -71,10 +71,9 @@ def run(config: Config) -> StudyResult:
                      "freq_hz": abs(worst.imag) / (2 * np.pi), "stable": worst.real < 0})
         if df == 1.0:
             r = simulate_profile(closed, sa.profile(crew_direction(config.look_angle_deg)),
-                                 config.t_end_s, 0.01, CREW_INPUTS)
-            names = list(closed.output_labels)
-            e = np.linalg.norm(r.y[:, [names.index("los_theta_x"),
-                                       names.index("los_theta_y")]], axis=1) * ARCSEC_PER_RAD
+                                 config.t_end_s, 0.01, CREW_INPUTS,
+                                 outputs=("los_theta_x", "los_theta_y"))
+            e = np.linalg.norm(r.y, axis=1) * ARCSEC_PER_RAD
             starts = range(0, math.ceil(config.t_end_s), 10)
             window = [e[(r.t >= t0) & (r.t < t0 + 10)].max() for t0 in starts]
             result.add_table("history", "Peak line-of-sight error (arcsec) per 10 s window "

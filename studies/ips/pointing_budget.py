@@ -75,10 +75,8 @@ def crew_contribution(option: str, config: Config) -> Contribution:
     d, sa = DESIGNS[option], calibrated()
     closed = closed_ips(option, dict(d.overrides), d.bandwidth_hz, sa, **dict(d.placement))
     r = simulate_profile(closed, sa.profile(crew_direction(0.0)), config.crew_t_end_s,
-                         config.crew_dt_s, CREW_INPUTS)
-    names = list(closed.output_labels)
-    e = r.y[:, [names.index("los_theta_x"), names.index("los_theta_y")]]
-    m = line_of_sight_metrics(r.t, e, config.window_s).los
+                         config.crew_dt_s, CREW_INPUTS, outputs=("los_theta_x", "los_theta_y"))
+    m = line_of_sight_metrics(r.t, r.y, config.window_s).los
     return Contribution("crew motion", DETERMINISTIC, m.ape_arcsec, m.rpe_arcsec,
                         f"B = {sa.crew_amplitude_n:.4g} N, profile {sa.crew_shape}", "calibration")
 

@@ -161,9 +161,9 @@ def crew_comparison(design: OptionDesign, rate_hz: float, config: Config) -> Cre
         return CrewComparison(rate_hz, s.delay_s, False, math.inf, math.nan, math.inf,
                               math.inf, (math.nan, math.nan), math.inf)
     t, h, y = run.linear.t, s.output_step_s, run.linear.y
-    ref = simulate_profile(design.closed, design.profile, t[-1], h, CREW_INPUTS)
-    names = list(design.closed.output_labels)
-    diff = y - ref.y[:, [names.index(n) for n in s.observed]]
+    ref = simulate_profile(design.closed, design.profile, t[-1], h, CREW_INPUTS,
+                           outputs=s.observed)
+    diff = y - ref.y
     window = min(round(config.window_s / h), t.size - 1) * h
     energy = np.sum(np.abs(np.fft.rfft(diff, axis=0)) ** 2, axis=1)
     return CrewComparison(
