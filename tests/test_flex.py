@@ -327,3 +327,17 @@ def test_residual_function_for_calibration():
     res = interface_rows.table_4_1_residuals(calibrated())
     assert set(res) == {r.key for r in interface_rows.ROWS if r.requirement == "neutral"}
     assert res["iog-gimbal"] == pytest.approx(math.log(1.405216e7 / 1.291e7), rel=1e-4)
+
+
+def test_residuals_walk_to_the_topmost_crossing_only_and_keep_the_full_answer():
+    """The calibration's residuals stop at the topmost crossing: same factor, axis and
+    crossing as the complete scan of every neutral row, with fewer eigenvalue problems."""
+    sa = calibrated()
+    for row in interface_rows.ROWS:
+        if row.requirement != "neutral":
+            continue
+        s = interface_rows.setup(row, sa)
+        full, top = interface_rows.neutral_answer(s), interface_rows.neutral_answer(s, False)
+        assert (top.factor, top.axis, top.crossing_hz) == (full.factor, full.axis,
+                                                           full.crossing_hz), row.key
+        assert top.evaluations < full.evaluations, row.key

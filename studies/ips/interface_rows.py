@@ -236,10 +236,15 @@ class Answer:
     crossings_hz: tuple[float, ...] = ()
 
 
-def neutral_answer(s: Setup) -> Answer:
-    """Neutral-stability factor over our interface frequencies ``[f_bw/20, 50 Hz]``."""
+def neutral_answer(s: Setup, complete: bool = True) -> Answer:
+    """Neutral-stability factor over our interface frequencies ``[f_bw/20, 50 Hz]``.
+
+    ``complete=False`` walks the grid down from 50 Hz only to the topmost crossing
+    (:func:`design.stiffness.neutral_stiffness`): the same factor, crossing and axis,
+    without the unstable bands and lower crossings.
+    """
     lo, hi = s.factor(s.row.bandwidth_hz / 20), s.factor(F_HI_HZ)
-    ns = neutral_stiffness(s.family, lo, hi)
+    ns = neutral_stiffness(s.family, lo, hi, complete=complete)
     axis = 1
     if s.row.plant != "fp" and ns.required and math.isfinite(ns.factor):
         axis = governing_axis(s, ns.factor, ns.crossing_hz)
@@ -302,6 +307,6 @@ def table_4_1_residuals(sa: SensorActuator, rows=ROWS) -> dict[str, float]:
     for row in rows:
         if row.requirement == "neutral":
             s = setup(row, sa)
-            a = neutral_answer(s)
+            a = neutral_answer(s, complete=False)
             out[row.key] = math.log(s.stiffness(a.factor, a.axis) / row.seed_k)
     return out
