@@ -32,7 +32,9 @@ Propagation (``method``):
   offsets), "split": a real Schur form ordered with those eigenvalues first and
   a Sylvester solve block-diagonalise ``A`` into a small free block, stepped
   sequentially, and a diagonalisable rest, propagated modally (under the same
-  bound); otherwise sequential. The condition number alone does not decide: a
+  bound); otherwise sequential. When ``A`` is numerically singular the split
+  is tried first, since the full eigen-decomposition of a defective matrix
+  would be discarded anyway. The condition number alone does not decide: a
   near-defective pair (``k/(s^2 + 2s + k)``, ``k = 1 + 5e-12``, has
   ``cond(V) ~ 5e5``) errs by ``eps·cond(V)^2``, 1e-5 relative, which the bound sees.
 
