@@ -14,7 +14,8 @@ loop stays stable over the whole range examined:
 * :func:`neutral_stiffness`: the imaginary-axis crossings of the closed-loop
   eigenvalues, bracketed on a batched grid of the deflated family and solved
   directly by Newton on the critical eigenvalue (its exact slope from the
-  left and right eigenvectors);
+  left and right eigenvectors), which is followed from step to step by
+  Rayleigh-quotient iteration (LU solves, no eigenvalue problem);
 * :func:`sweep_and_bisect`: the robust baseline, a monotone-threshold search on
   any scalar metric (spectral abscissa, peak pointing error, ...) that also
   yields the trade table;
@@ -51,6 +52,10 @@ _INVARIANCE_RTOL = 1e-8
 #: Newton solve of an imaginary-axis crossing: relative step at convergence, step budget.
 _NEWTON_RTOL = 1e-13
 _NEWTON_MAX = 30
+#: Rayleigh-quotient steps at most when an eigenvalue is followed to a new factor.
+_TRACKING_STEPS = 4
+#: Relative distance within which the followed eigenvalue counts as the rightmost one found.
+_SAME_EIGENVALUE = 1e-6
 #: Grid points per batched eigenvalue call when walking down from the top of the range.
 _DESCENT_BATCH = 6
 
@@ -262,7 +267,8 @@ class NeutralStiffness:
     p_range : (float, float)
         ``(p_lo, p_hi)`` examined (dimensionless).
     evaluations : int
-        Eigenvalue problems solved.
+        Eigenvalue problems solved (the Newton steps of a crossing solve linear systems
+        only).
     seconds : float
         Wall time (s).
     complete : bool
@@ -344,25 +350,83 @@ class _Abscissa:
         perturbation with the left and right eigenvectors from inverse iteration)."""
         (lam,) = self.eigs(np.array([p]))
         crit = lam[np.argmax(lam.real)]
+        ones = np.ones(self.family.matrix(p).shape[0], dtype=complex)
+        _, slope, _, _ = self._refined(p, complex(crit), ones, ones, steps=1)
+        return complex(crit), slope
+
+    def tracked(self, p: float, guess: complex, right: np.ndarray, left: np.ndarray):
+        """The eigenvalue of ``A(p)`` next to ``guess`` without an eigenvalue problem.
+
+        Two-sided Rayleigh-quotient iteration from the right and left vectors of a
+        nearby factor (each step one LU factorisation), until the eigenvalue moves by
+        less than 8 eps ||A(p)||_1. Returns the eigenvalue (1/s), its slope dλ/dp and
+        the right and left vectors.
+        """
+        return self._refined(p, guess, right, left, steps=_TRACKING_STEPS)
+
+    def _refined(self, p: float, mu: complex, right: np.ndarray, left: np.ndarray,
+                 steps: int):
         M = self.family.matrix(p)
         n = M.shape[0]
-        lu = scipy.linalg.lu_factor(M - crit * (1 + 4 * np.finfo(float).eps) * np.eye(n),
-                                    check_finite=False)
-        ones = np.ones(n, dtype=complex)
-        right = scipy.linalg.lu_solve(lu, ones, check_finite=False)
-        left = scipy.linalg.lu_solve(lu, ones, trans=1, check_finite=False)
-        slope = (left @ self.derivative(p) @ right) / (left @ right)
-        return complex(crit), complex(slope)
+        settled = 8 * np.finfo(float).eps * np.linalg.norm(M, 1)
+        for _ in range(steps):
+            lu = scipy.linalg.lu_factor(M - mu * (1 + 4 * np.finfo(float).eps) * np.eye(n),
+                                        check_finite=False)
+            right = scipy.linalg.lu_solve(lu, right, check_finite=False)
+            left = scipy.linalg.lu_solve(lu, left, trans=1, check_finite=False)
+            right, left = right / np.linalg.norm(right), left / np.linalg.norm(left)
+            quotient = complex((left @ M @ right) / (left @ right))
+            moved, mu = abs(quotient - mu), quotient
+            if moved <= settled:
+                break
+        slope = complex((left @ self.derivative(p) @ right) / (left @ right))
+        return mu, slope, right, left
 
 
 def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> AxisCrossing:
     """The crossing in the bracket [a, b] of the spectral abscissa (``fa``, ``fb``: its values).
 
-    Newton on the real part of the rightmost eigenvalue, ``Re λ(p) = 0``, i.e.
-    on the factor of ``det(jωI - A(p))`` that vanishes there, with the exact
-    eigenvalue slope, kept inside the shrinking bracket (bisection in log p
-    when a step leaves it) and stopped at a step below 1e-13 relative.
+    Newton on ``Re λ(p) = 0`` for the eigenvalue λ that crosses, i.e. on the
+    factor of ``det(jωI - A(p))`` that vanishes there, with the exact eigenvalue
+    slope. λ is the rightmost eigenvalue at the unstable end of the bracket and is
+    followed from factor to factor by :meth:`_Abscissa.tracked` (LU solves, no
+    eigenvalue problem); steps stay inside the shrinking bracket (else bisection
+    in log p) and stop below 1e-13 relative or once ``Re λ`` is at rounding level.
+    One eigenvalue problem at the solution confirms that λ is the rightmost
+    eigenvalue there; if it is not (two eigenvalues crossing within one grid step),
+    :func:`_abscissa_crossing` solves on the abscissa itself.
     """
+    unstable, stable = (a, b) if fa >= 0 else (b, a)
+    (lam,) = ev.eigs(np.array([unstable]))
+    ones = np.ones(ev.family.matrix(unstable).shape[0], dtype=complex)
+    crit, slope, right, left = ev._refined(unstable, complex(lam[np.argmax(lam.real)]),
+                                           ones, ones, steps=1)
+    p = unstable
+    noise = 64 * np.finfo(float).eps * np.linalg.norm(ev.family.matrix(unstable), 1)
+    for _ in range(_NEWTON_MAX):
+        if crit.real >= 0:
+            unstable = p
+        else:
+            stable = p
+        if abs(crit.real) <= noise:
+            break
+        step = crit.real / slope.real if slope.real != 0 else math.inf
+        lo, hi = sorted((unstable, stable))
+        new = p - step if lo < p - step < hi else math.sqrt(lo * hi) if lo > 0 else 0.5 * (lo + hi)
+        if abs(new - p) <= _NEWTON_RTOL * p:
+            break
+        crit, slope, right, left = ev.tracked(new, crit + slope * (new - p), right, left)
+        p = new
+    (lam,) = ev.eigs(np.array([p]))
+    top = complex(lam[np.argmax(lam.real)])
+    if min(abs(top - crit), abs(top.conjugate() - crit)) > _SAME_EIGENVALUE * abs(crit) + noise:
+        return _abscissa_crossing(ev, a, b, fa, fb)
+    return AxisCrossing(float(p), abs(crit.imag), "stabilising" if fa >= 0 else "destabilising")
+
+
+def _abscissa_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> AxisCrossing:
+    """:func:`_axis_crossing` by Newton on the spectral abscissa itself (one eigenvalue
+    problem per step): for a bracket in which the rightmost eigenvalue changes."""
     p = a - fa * (b - a) / (fb - fa)
     crit = 0j
     for _ in range(_NEWTON_MAX):

@@ -104,7 +104,31 @@ def test_direct_neutral_stiffness_equals_a_fine_bisection(body, complete):
     ns = neutral_stiffness(family, p_lo, p_hi, n_grid=60, complete=complete)
     assert ns.required
     assert ns.factor == pytest.approx(fine_bisection(family, p_lo, p_hi), rel=1e-11)
-    assert ns.evaluations < 60 + 20
+    # grid points, then one eigenvalue problem to start and one to confirm each crossing:
+    # the Newton steps follow the crossing eigenvalue by LU solves only
+    assert ns.evaluations <= 60 + 2 * len(ns.crossings)
     crit = np.linalg.eigvals(family.deflated().matrix(ns.factor))
     crit = crit[np.argmax(crit.real)]
     assert ns.crossing_hz == pytest.approx(abs(crit.imag) / (2 * math.pi), rel=1e-9)
+
+
+@pytest.mark.parametrize("body", [1, 2])
+def test_abscissa_newton_fallback_finds_the_same_crossing(body):
+    """The fallback for brackets where the rightmost eigenvalue changes (Newton on the
+    abscissa, one eigenvalue problem per step) agrees with the followed-eigenvalue solve."""
+    from arcsec.design.stiffness import _Abscissa, _abscissa_crossing, _axis_crossing
+
+    config = flex_single_axis.Config()
+    p_lo = (config.f_lo_hz / config.reference_hz) ** 2
+    p_hi = (config.f_hi_hz / config.reference_hz) ** 2
+    family = flex_single_axis.make_loop(config, body).family()
+    top = neutral_stiffness(family, p_lo, p_hi, n_grid=60).crossings[-1]
+    ev = _Abscissa(family, 0.0)
+    grid = np.geomspace(p_lo, p_hi, 60)
+    i = int(np.searchsorted(grid, top.parameter)) - 1
+    a, b = grid[i], grid[i + 1]
+    fa, fb = (float(lam.real.max()) for lam in ev.eigs(np.array([a, b])))
+    followed, fallback = (f(ev, a, b, fa, fb) for f in (_axis_crossing, _abscissa_crossing))
+    assert fallback.parameter == pytest.approx(followed.parameter, rel=1e-12)
+    assert fallback.freq_rad_s == pytest.approx(followed.freq_rad_s, rel=1e-9)
+    assert fallback.direction == followed.direction
