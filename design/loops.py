@@ -274,17 +274,22 @@ class LoopChannel:
     def chain(self) -> tuple:
         """The channel's chain from plant rate (rad/s) to plant torque (N*m), without the sign.
 
+        Built once per channel (a sweep closes one loop several times: the nominal
+        loop, the stiffness family, the sensitivities); each call returns fresh copies.
+
         Returns
         -------
         tuple of numpy.ndarray
             ``(A, B, C, D)`` of the block chain: sensor, controller, filters, actuator.
         """
-        blocks = [b.ss() for b in (self.sensor,) if b is not None]
-        blocks.append(rate_position_integral(self.gains))
-        blocks.extend(self.filters)
-        if self.actuator is not None:
-            blocks.append(self.actuator.ss())
-        return series(*blocks)
+        if "_chain" not in self.__dict__:
+            blocks = [b.ss() for b in (self.sensor,) if b is not None]
+            blocks.append(rate_position_integral(self.gains))
+            blocks.extend(self.filters)
+            if self.actuator is not None:
+                blocks.append(self.actuator.ss())
+            object.__setattr__(self, "_chain", series(*blocks))  # frozen: a cache, not a field
+        return tuple(m.copy() for m in self.__dict__["_chain"])
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import control
 import numpy as np
 import pytest
@@ -84,6 +86,19 @@ def test_loop_closure_matches_python_control(sensor, actuator, filters):
         Lcl = control.feedback(L, 1)
         assert np.allclose(np.sort_complex(np.linalg.eigvals(Lcl.A)),
                            np.sort_complex(np.linalg.eigvals(cl.A)), atol=1e-7)
+
+
+def test_a_channel_chain_is_built_once_and_handed_out_as_copies():
+    ch = LoopChannel("omega", "T", table_gains(50.0, 1.0), Gyro(30.0, 0.7), Torquer(20.0),
+                     (notch(12.0, 0.05, 0.5),))
+    first = ch.chain()
+    first[0][0, 0] += 1.0  # a caller writing into its copy
+    again = ch.chain()
+    fresh = dataclasses.replace(ch).chain()  # a new channel builds its own
+    for a, b in zip(again, fresh, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert again[0][0, 0] != first[0][0, 0]
+    assert dataclasses.replace(ch) == ch  # the cache is not a field
 
 
 def test_loop_at_a_time_keeps_other_channels_closed():
