@@ -144,6 +144,10 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    if (args.jobs or os.cpu_count() or 1) > 1:  # the workers' imports run beside ours
+        from arcsec.studies.framework.fork_server import start_fork_server
+
+        start_fork_server()
     from arcsec.plants.params import ParamError
     from arcsec.reports.render import write_report
     from arcsec.studies.framework.runner import check_out_dir, check_study_names, save_outcome

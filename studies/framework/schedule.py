@@ -30,7 +30,7 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 
 from arcsec.plants.registry import replacement_files
-from arcsec.studies.framework import cache
+from arcsec.studies.framework import cache, fork_server
 from arcsec.studies.framework.runner import StudyOutcome, cached_outcome, run_named
 from arcsec.studies.registry import STUDIES
 
@@ -143,7 +143,7 @@ def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | 
 
     replacements = tuple(str(p) for p in replacement_files().values())
     context = get_context("forkserver")
-    context.set_forkserver_preload(["arcsec.studies.registry"])
+    context.set_forkserver_preload([fork_server.PRELOAD])
 
     def new_pool() -> ProcessPoolExecutor:
         return ProcessPoolExecutor(capacity, mp_context=context, initializer=pool_worker_init,
