@@ -351,24 +351,23 @@ class _Abscissa:
         (lam,) = self.eigs(np.array([p]))
         crit = lam[np.argmax(lam.real)]
         ones = np.ones(self.family.matrix(p).shape[0], dtype=complex)
-        _, slope, _, _ = self._refined(p, complex(crit), ones, ones, steps=1)
+        _, slope, _, _ = self.eigenvalue_near(p, complex(crit), ones, ones, steps=1)
         return complex(crit), slope
 
-    def tracked(self, p: float, guess: complex, right: np.ndarray, left: np.ndarray):
-        """The eigenvalue of ``A(p)`` next to ``guess`` without an eigenvalue problem.
+    def eigenvalue_near(self, p: float, guess: complex, right: np.ndarray, left: np.ndarray,
+                        steps: int = _TRACKING_STEPS):
+        """The eigenvalue of ``A(p)`` next to ``guess`` (1/s), without an eigenvalue problem.
 
-        Two-sided Rayleigh-quotient iteration from the right and left vectors of a
-        nearby factor (each step one LU factorisation), until the eigenvalue moves by
-        less than 8 eps ||A(p)||_1. Returns the eigenvalue (1/s), its slope dλ/dp and
-        the right and left vectors.
+        Two-sided Rayleigh-quotient iteration from the vectors ``right`` and
+        ``left`` (e.g. those of a nearby factor; transpose convention, ``left^T A =
+        λ left^T``): at most ``steps`` LU factorisations, stopping once the
+        eigenvalue moves by less than 8 eps ||A(p)||_1. Returns the eigenvalue
+        (1/s), its slope dλ/dp and the right and left vectors.
         """
-        return self._refined(p, guess, right, left, steps=_TRACKING_STEPS)
-
-    def _refined(self, p: float, mu: complex, right: np.ndarray, left: np.ndarray,
-                 steps: int):
         M = self.family.matrix(p)
         n = M.shape[0]
         settled = 8 * np.finfo(float).eps * np.linalg.norm(M, 1)
+        mu = guess
         for _ in range(steps):
             lu = scipy.linalg.lu_factor(M - mu * (1 + 4 * np.finfo(float).eps) * np.eye(n),
                                         check_finite=False)
@@ -389,7 +388,7 @@ def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> A
     Newton on ``Re λ(p) = 0`` for the eigenvalue λ that crosses, i.e. on the
     factor of ``det(jωI - A(p))`` that vanishes there, with the exact eigenvalue
     slope. λ is the rightmost eigenvalue at the unstable end of the bracket and is
-    followed from factor to factor by :meth:`_Abscissa.tracked` (LU solves, no
+    followed from factor to factor by :meth:`_Abscissa.eigenvalue_near` (LU solves, no
     eigenvalue problem); steps stay inside the shrinking bracket (else bisection
     in log p) and stop below 1e-13 relative or once ``Re λ`` is at rounding level.
     One eigenvalue problem at the solution confirms that λ is the rightmost
@@ -399,8 +398,8 @@ def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> A
     unstable, stable = (a, b) if fa >= 0 else (b, a)
     (lam,) = ev.eigs(np.array([unstable]))
     ones = np.ones(ev.family.matrix(unstable).shape[0], dtype=complex)
-    crit, slope, right, left = ev._refined(unstable, complex(lam[np.argmax(lam.real)]),
-                                           ones, ones, steps=1)
+    crit, slope, right, left = ev.eigenvalue_near(unstable, complex(lam[np.argmax(lam.real)]),
+                                                  ones, ones, steps=1)
     p = unstable
     noise = 64 * np.finfo(float).eps * np.linalg.norm(ev.family.matrix(unstable), 1)
     for _ in range(_NEWTON_MAX):
@@ -415,7 +414,7 @@ def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> A
         new = p - step if lo < p - step < hi else math.sqrt(lo * hi) if lo > 0 else 0.5 * (lo + hi)
         if abs(new - p) <= _NEWTON_RTOL * p:
             break
-        crit, slope, right, left = ev.tracked(new, crit + slope * (new - p), right, left)
+        crit, slope, right, left = ev.eigenvalue_near(new, crit + slope * (new - p), right, left)
         p = new
     (lam,) = ev.eigs(np.array([p]))
     top = complex(lam[np.argmax(lam.real)])
