@@ -474,6 +474,12 @@ def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.n
     return x
 
 
+def _check_continuous(sys) -> None:
+    """Raise ValueError for a discrete-time python-control model."""
+    if control is not None and isinstance(sys, control.StateSpace) and sys.isdtime(strict=True):
+        raise ValueError("simulate_foh needs a continuous-time model")
+
+
 def _paths(A: np.ndarray, method: str) -> tuple[str, ...]:
     """Propagations to try, in order, before the sequential one (always applicable).
 
@@ -531,8 +537,7 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
     """
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
-    if control is not None and isinstance(sys, control.StateSpace) and sys.isdtime(strict=True):
-        raise ValueError("simulate_foh needs a continuous-time model")
+    _check_continuous(sys)
     A, B, C, D = abcd(sys)
     n, m = B.shape
     t = np.asarray(t, dtype=float)
@@ -696,6 +701,7 @@ def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
         raise ValueError(f"need dt > 0 and t_end >= 0, got dt={dt}, t_end={t_end}")
     if profile.start_s < 0:
         raise ValueError(f"the profile starts before t = 0 (start_s = {profile.start_s})")
+    _check_continuous(sys)  # the reduced model passed on below is a plain tuple
     A, B, C, D = abcd(sys)
     channels = _input_indices(sys, inputs, B.shape[1])
     rows = _output_indices(sys, outputs, C.shape[0])

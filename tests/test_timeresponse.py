@@ -244,3 +244,7 @@ def test_invalid_arguments_raise(bad):
 def test_discrete_time_model_is_rejected():
     with pytest.raises(ValueError, match="continuous"):
         simulate_foh(control.ss([[0.5]], [[1.0]], [[1.0]], [[0.0]], dt=0.1), [0, 0.1], [0, 1])
+    discrete = control.ss(np.eye(2) * 0.5, np.ones((2, 3)), np.ones((1, 2)), np.zeros((1, 3)),
+                          dt=0.1)
+    with pytest.raises(ValueError, match="continuous"):
+        simulate_profile(discrete, CrewMotionProfile(), 1.0, 0.1, (0, 1, 2))
