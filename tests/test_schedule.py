@@ -45,15 +45,17 @@ def test_dependencies_and_own_executors_are_read_from_the_study_modules():
                    for d in schedule.dependencies(name))
 
 
-def test_priority_is_longest_first_then_needed_by_others(tmp_path, monkeypatch):
+def test_priority_is_the_longest_chain_first(tmp_path, monkeypatch):
     monkeypatch.setenv(cache.ENV, str(tmp_path))
     names = ["plant-checks", "calibration", "calibration-validation", "gain-functions"]
+    assert set(schedule.TYPICAL_SECONDS) == set(STUDIES)
     order = sorted(names, key=schedule._priority(names).__getitem__)
-    assert order[0] == "calibration"  # never run: first because another study needs it
-    cache.record_seconds("gain-functions", 5.0)
-    cache.record_seconds("plant-checks", 1.0)
+    # typical times: the short calibration first, because the long validation waits for it
+    assert order == ["calibration", "calibration-validation", "plant-checks", "gain-functions"]
+    cache.record_seconds("gain-functions", 50.0)  # this machine's own times replace them
+    cache.record_seconds("calibration-validation", 1.0)
     order = sorted(names, key=schedule._priority(names).__getitem__)
-    assert order[:2] == ["gain-functions", "plant-checks"]
+    assert order == ["gain-functions", "calibration", "calibration-validation", "plant-checks"]
 
 
 @pytest.mark.parametrize("jobs", ["0", "-1", "two"])

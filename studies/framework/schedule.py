@@ -4,9 +4,10 @@
 worker processes (one per core), each started once its dependencies
 (``DEPENDS``) that are part of the run have finished, so a dependent study
 reads their results from the on-disk cache instead of computing them again.
-Ready studies start longest first, by the time the study took when it last
-ran on this machine (:func:`studies.framework.cache.last_seconds`); a study
-never run before starts first when others wait for it, then in registry order.
+Ready studies start longest chain first: a study's time (when it last ran on
+this machine, :func:`studies.framework.cache.last_seconds`, else its typical
+time, :data:`TYPICAL_SECONDS`) plus the longest chain of studies that wait for
+it, then in registry order.
 
 A study with its own sweep executor (a ``Config.executor`` field, such as
 ``payload-sensitivity``) already spreads over every core, so it runs in this
@@ -88,12 +89,37 @@ def _as_stored(outcome: StudyOutcome) -> StudyOutcome:
     return outcome
 
 
+#: Seconds each study took in one process on the 2-core reference machine (stop 18): the
+#: order of a run on a machine that has not run the study yet, nothing else. A study's own
+#: last time here (:func:`studies.framework.cache.last_seconds`) replaces it.
+TYPICAL_SECONDS = {
+    "plant-checks": 0.4, "gain-functions": 0.0, "crew-spectrum": 0.5, "calibration": 3.4,
+    "iog-look-angle": 5.4, "iog-suspension": 1.6, "iog-moment-arm": 2.0,
+    "iog-two-body-stability": 0.8, "iog-six-body-90": 0.1, "sepb-cm-offset": 12.1,
+    "fp-pointing": 2.9, "flex-single-axis": 1.5, "flex-table-4-1": 7.0, "flex-codesign": 11.9,
+    "iog-slewing": 22.4, "leveling-mechanism": 8.2, "spinup-errors": 3.6,
+    "payload-sensitivity": 32.2, "sensor-noise": 5.1, "sampling-quantisation": 22.3,
+    "friction-wire": 10.8, "pointing-budget": 15.4, "calibration-validation": 20.0,
+    "ocr-readings": 1.9, "sizing": 33.7, "ips-trade": 0.0}
+
+
 def _priority(names: Sequence[str]) -> dict[str, tuple]:
-    """Sort key per study: longest last run first; unknown: needed by others, then order."""
-    needed = {d for n in names for d in dependencies(n)}
-    known = {n: cache.last_seconds(n) for n in names}
-    return {n: (-(known[n] if known[n] is not None else -1.0), n not in needed, i)
-            for i, n in enumerate(names)}
+    """Sort key per study: longest chain first, then registry order.
+
+    A study's chain is its own time (s: its last run here, else :data:`TYPICAL_SECONDS`,
+    else 0) plus the longest chain of the studies in ``names`` that read it, so a short
+    study that a long one waits for starts early (critical-path list scheduling)."""
+    own = {n: s if (s := cache.last_seconds(n)) is not None else TYPICAL_SECONDS.get(n, 0.0)
+           for n in names}
+    readers = {n: [m for m in names if n in dependencies(m)] for n in names}
+    chain: dict[str, float] = {}
+
+    def length(n: str) -> float:
+        if n not in chain:
+            chain[n] = own[n] + max((length(m) for m in readers[n]), default=0.0)
+        return chain[n]
+
+    return {n: (-length(n), i) for i, n in enumerate(names)}
 
 
 def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | None = None,
