@@ -350,22 +350,24 @@ class _Abscissa:
         perturbation with the left and right eigenvectors from inverse iteration)."""
         (lam,) = self.eigs(np.array([p]))
         crit = lam[np.argmax(lam.real)]
-        ones = np.ones(self.family.matrix(p).shape[0], dtype=complex)
-        _, slope, _, _ = self.eigenvalue_near(p, complex(crit), ones, ones, steps=1)
+        _, slope, _, _ = self.eigenvalue_near(p, complex(crit), steps=1)
         return complex(crit), slope
 
-    def eigenvalue_near(self, p: float, guess: complex, right: np.ndarray, left: np.ndarray,
-                        steps: int = _TRACKING_STEPS):
+    def eigenvalue_near(self, p: float, guess: complex, right: np.ndarray | None = None,
+                        left: np.ndarray | None = None, steps: int = _TRACKING_STEPS):
         """The eigenvalue of ``A(p)`` next to ``guess`` (1/s), without an eigenvalue problem.
 
         Two-sided Rayleigh-quotient iteration from the vectors ``right`` and
         ``left`` (e.g. those of a nearby factor; transpose convention, ``left^T A =
-        λ left^T``): at most ``steps`` LU factorisations, stopping once the
+        λ left^T``; default all ones): at most ``steps`` LU factorisations, stopping once the
         eigenvalue moves by less than 8 eps ||A(p)||_1. Returns the eigenvalue
         (1/s), its slope dλ/dp and the right and left vectors.
         """
         M = self.family.matrix(p)
         n = M.shape[0]
+        ones = np.ones(n, dtype=complex)
+        right = ones if right is None else right
+        left = ones if left is None else left
         settled = 8 * np.finfo(float).eps * np.linalg.norm(M, 1)
         mu = guess
         for _ in range(steps):
@@ -397,9 +399,8 @@ def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> A
     """
     unstable, stable = (a, b) if fa >= 0 else (b, a)
     (lam,) = ev.eigs(np.array([unstable]))
-    ones = np.ones(ev.family.matrix(unstable).shape[0], dtype=complex)
     crit, slope, right, left = ev.eigenvalue_near(unstable, complex(lam[np.argmax(lam.real)]),
-                                                  ones, ones, steps=1)
+                                                  steps=1)
     p = unstable
     noise = 64 * np.finfo(float).eps * np.linalg.norm(ev.family.matrix(unstable), 1)
     for _ in range(_NEWTON_MAX):

@@ -89,9 +89,10 @@ def _as_stored(outcome: StudyOutcome) -> StudyOutcome:
     return outcome
 
 
-#: Seconds each study took in one process on the 2-core reference machine (stop 18): the
-#: order of a run on a machine that has not run the study yet, nothing else. A study's own
-#: last time here (:func:`studies.framework.cache.last_seconds`) replaces it.
+#: Seconds each study took in one process on the 2-core reference machine (stop 18;
+#: payload-sensitivity: wall time on its own 2-worker pool): the order of a run on a
+#: machine that has not run the study yet, nothing else. A study's own last time here
+#: (:func:`studies.framework.cache.last_seconds`) replaces it.
 TYPICAL_SECONDS = {
     "plant-checks": 0.4, "gain-functions": 0.0, "crew-spectrum": 0.5, "calibration": 3.4,
     "iog-look-angle": 5.4, "iog-suspension": 1.6, "iog-moment-arm": 2.0,
@@ -168,8 +169,8 @@ def run_studies(names: Sequence[str], on_done: Callable[[StudyOutcome], None] | 
         return all(d in done or d not in in_run for d in dependencies(name))
 
     replacements = tuple(str(p) for p in replacement_files().values())
+    fork_server.start_fork_server()  # already running when `arcsec report` started it
     context = get_context("forkserver")
-    context.set_forkserver_preload([fork_server.PRELOAD])
 
     def new_pool() -> ProcessPoolExecutor:
         return ProcessPoolExecutor(capacity, mp_context=context, initializer=pool_worker_init,
