@@ -56,6 +56,9 @@ _FEW = 4  # at most this many frequencies: larger blocks by one LAPACK solve per
 _TRMM = scipy.linalg.blas.ztrmm
 _ZTRTRS = scipy.linalg.lapack.ztrtrs
 _TRSM = scipy.linalg.blas.ztrsm
+_ZTRCON = scipy.linalg.lapack.ztrcon
+#: Reciprocal condition number (dimensionless) at or below which ``A`` counts as singular.
+_SINGULAR_RCOND = 1e-10
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
 _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4, 8])
 
@@ -420,12 +423,46 @@ class SisoResponse:
             return tuple(complex(v[0]) for v in out)
         return tuple(v.reshape(omega_arr.shape) for v in out)
 
+    def scan_with_slope(self, omega, second: bool = False):
+        """Unrefined ``G(jω)`` and its ω-derivatives at the frequencies ``omega`` (rad/s).
+
+        Block-form values only, as :meth:`scan` (relative error up to about
+        ``eps·||A||/|jω - λ|`` near a pole λ), at O(n) per frequency where
+        :meth:`with_slope` also refines against ``A``: for root finders that get close
+        on these and finish on the exact values.
+
+        Parameters
+        ----------
+        omega : array_like of float
+            Frequencies (rad/s), one-dimensional.
+        second : bool, optional
+            Also return ``d²G/dω²``.
+
+        Returns
+        -------
+        tuple of numpy.ndarray of complex
+            ``(G, dG/dω)`` or ``(G, dG/dω, d²G/dω²)`` (output units per input unit times
+            s^k), each shaped as ``omega``.
+        """
+        s = 1j * np.asarray(omega, dtype=float)
+        out = []
+        with np.errstate(divide="ignore", invalid="ignore"):  # s on a pole: inf/nan
+            w = np.broadcast_to(self._b[:, None], (self._b.size, s.size))
+            for order in range(3 if second else 2):
+                w = self._block_solve(w, s)
+                out.append(math.factorial(order) * (-1j) ** order * (self._c @ w))
+        out[0] = out[0] + self._d
+        return tuple(out)
+
     @property
     def pole_at_origin(self) -> bool:
-        """True when ``A`` is singular to working precision (σ_min <= 1e-10 σ_max)."""
+        """True when ``A`` is singular to working precision: the reciprocal condition
+        number of its Schur form, as LAPACK's ``ztrcon`` estimates it in the 1-norm (to
+        within a small factor, at O(n²) where singular values cost O(n³)), is at most
+        :data:`_SINGULAR_RCOND`."""
         if self._singular is None:
-            sv = np.linalg.svd(self._T, compute_uv=False)
-            self._singular = bool(sv.size and sv[-1] <= 1e-10 * sv[0])
+            rcond = _ZTRCON(self._T)[0] if self._T.size else 1.0
+            self._singular = bool(rcond <= _SINGULAR_RCOND)
         return self._singular
 
     def default_grid(self, *extra_roots, n_log: int = 2000) -> np.ndarray:

@@ -6,9 +6,10 @@ loop is ``feedback(L, 1)``, ``S = 1/(1 + L)`` and ``T = L/(1 + L)``.
 :func:`loop_margins` evaluates ``L(jω)`` with :class:`design.freqresp.SisoResponse`
 on a grid that resolves every lightly damped pole and zero, reports every gain
 crossover (``|L| = 1``) and every phase crossover (``∠L = -180° mod 360°``),
-each refined by safeguarded Newton steps on the exact response (iteratively
-refined against the original matrices) to 1e-12 relative in frequency or
-better (phase crossings where ``|L|`` is below :data:`MAGNITUDE_FLOOR` are
+each refined by safeguarded Newton steps, first on the unrefined block-form
+response (O(n) per frequency) and then on the exact one (iteratively refined
+against the original matrices; mostly one step from there), to 1e-12 relative
+in frequency or better (phase crossings where ``|L|`` is below :data:`MAGNITUDE_FLOOR` are
 dropped as numerically meaningless), and the peaks of ``|S|``, ``|T|`` and of
 the disk-margin function ``|S + (σ - 1)/2|`` (Seiler, Packard & Gahinet, "An
 introduction to disk margins", IEEE CSM 2020), refined by Newton steps on their
@@ -389,25 +390,28 @@ def _scalar(fun_slope, kind: int):
     return lambda w: float(fun_slope(np.array([w]), np.array([kind]))[0][0])
 
 
-def _newton_roots(fun, a, b, fa, fb, kind, rtol=_NEWTON_RTOL) -> np.ndarray:
+def _newton_roots(fun, a, b, fa, fb, kind, rtol=_NEWTON_RTOL, start=None) -> np.ndarray:
     """Roots of ``f`` in the brackets [a_i, b_i] (``fa``, ``fb`` its values, opposite signs).
 
     ``fun(w, kind)`` maps arrays of ω and of function labels to the arrays ``(f,
     df/dω, d²f/dω²)`` (the last NaN where unknown); all brackets (label ``kind[i]``)
-    are refined together, each by Newton steps on the exact values, kept inside its
-    shrinking bracket (bisection when a step leaves it), from the secant point of the
-    bracket. A bracket has converged when its step is below ``rtol`` relative (per
+    are refined together, each by Newton steps on the values ``fun`` gives, kept
+    inside its shrinking bracket (bisection when a step leaves it), from ``start[i]``
+    where that is inside the bracket, else from the secant point of the bracket. A
+    bracket has converged when its step is below ``rtol`` relative (per
     bracket or one for all; quadratic convergence: the error is far below it), or,
     where ``d²f`` is known and the step is below 1e-7 relative (the quadratic regime),
     when the Newton error estimate ``|d²f / (2 df)| step²`` of the new point is below
     :data:`_NEWTON_PREDICTED` relative. Brackets not converged after
-    :data:`_NEWTON_MAX` steps fall back to Brent's method on exact end values, and
+    :data:`_NEWTON_MAX` steps fall back to Brent's method on the end values, and
     give no root (NaN) when those do not change sign (a grid sign change of rounding
     size). Returns one entry per bracket.
     """
     a, b, fa, fb = (np.array(v, dtype=float) for v in (a, b, fa, fb))
     rtol = np.broadcast_to(rtol, a.shape)
     x = a - fa * (b - a) / (fb - fa)
+    if start is not None:
+        x = np.where((a < start) & (start < b), start, x)  # also NaN: the secant point
     roots = np.full(a.size, np.nan)
     todo = np.arange(a.size)
     for _ in range(_NEWTON_MAX):
@@ -476,13 +480,15 @@ class _LoopFunctions:
     the slopes of those (extrema of tangency dips); ``4 + k``: the slope of
     ``log|h_k(L)|`` for the k-th ``(h, dh, d2h)`` of ``gains`` (peaks). Calling with
     arrays of ω and labels gives the exact values and their ω-derivatives from one
-    batched :meth:`design.freqresp.SisoResponse.with_slope`, using
+    batched :meth:`design.freqresp.SisoResponse.with_slope` (with ``exact=False``, of
+    :meth:`~design.freqresp.SisoResponse.scan_with_slope`: the unrefined values), using
     ``(log L)' = L'/L`` and ``(log L)'' = L''/L - (L'/L)²``.
     """
 
-    def __init__(self, resp: SisoResponse, gains):
+    def __init__(self, resp: SisoResponse, gains, exact: bool = True):
         self.resp = resp
         self.gains = gains
+        self._slopes = resp.with_slope if exact else resp.scan_with_slope
 
     def __call__(self, w: np.ndarray, label: np.ndarray):
         """``(f, df/dω, d²f/dω²)`` of function ``label[i]`` at ``w[i]`` (the last NaN
@@ -491,7 +497,7 @@ class _LoopFunctions:
 
     def evaluate(self, w: np.ndarray, label: np.ndarray):
         """``(f, df/dω, d²f/dω², L)``, as :meth:`__call__`, with the exact ``L(jω)``."""
-        value, d1, d2 = self.resp.with_slope(w, second=True)
+        value, d1, d2 = self._slopes(w, second=True)
         # The derivatives of log|L| and sin∠L (labels 0-3), for every point at once.
         size = np.abs(value)
         nonzero = size > 0
@@ -621,13 +627,17 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
     valley = (sign * s_lo < 0) & (sign * s_hi > 0)
     brk = cand & (p_lo < p_hi) & (ps_lo > 0) & (ps_hi < 0)
 
-    # One batched Newton iteration over crossings, dip extrema and peaks.
+    # One batched Newton iteration over crossings, dip extrema and peaks: first on the
+    # unrefined block-form values (O(n) per point), then, from there, on the exact ones,
+    # which then mostly converge in one step.
     n_cross, n_valley = int(keep.sum()), int(valley.sum())
-    roots = _newton_roots(fun, *(np.concatenate(v) for v in (
+    problem = [np.concatenate(v) for v in (
         (a[keep], d_lo[valley], p_lo[brk]), (b[keep], d_hi[valley], p_hi[brk]),
         (fa[keep], s_lo[valley], ps_lo[brk]), (fb[keep], s_hi[valley], ps_hi[brk]),
-        (kind[keep], d_kind[valley] + 2, which[brk] + 4))),
-        rtol=np.repeat([_NEWTON_RTOL, _EXTREMUM_RTOL, _PEAK_RTOL], [n_cross, n_valley, brk.sum()]))
+        (kind[keep], d_kind[valley] + 2, which[brk] + 4))]
+    rtol = np.repeat([_NEWTON_RTOL, _EXTREMUM_RTOL, _PEAK_RTOL], [n_cross, n_valley, brk.sum()])
+    rough = _newton_roots(_LoopFunctions(resp, gains, exact=False), *problem, rtol=rtol)
+    roots = _newton_roots(fun, *problem, rtol=rtol, start=rough)
     w_cross, w_valley, w_brk = np.split(roots, [n_cross, n_cross + n_valley])
     k_cross = kind[keep]
     w_ext = np.empty(dips.size)

@@ -130,6 +130,32 @@ def defective_model():
     return A, rng.uniform(0.5, 1.0, (n, 1)), rng.uniform(0.5, 1.0, (1, n)), np.zeros((1, 1))
 
 
+def test_unrefined_slopes_are_the_block_form_of_the_exact_ones():
+    """scan_with_slope (for root finders to get close) is the unrefined value with the
+    derivatives with_slope returns, at O(n) per frequency."""
+    mats = loop_matrices(29)
+    resp = SisoResponse(mats)
+    w = np.concatenate([np.geomspace(0.1, 1e4, 40), mode_frequencies(mats[0])[:8]])
+    exact = resp.with_slope(w, second=True)
+    rough = resp.scan_with_slope(w, second=True)
+    assert len(rough) == 3 and len(resp.scan_with_slope(w)) == 2
+    assert np.max(np.abs(rough[0] - resp.scan(w)) / np.abs(rough[0])) <= 1e-10
+    assert np.max(np.abs(rough[0] - exact[0]) / np.abs(exact[0])) <= 1e-8
+    for k in (1, 2):
+        assert np.max(np.abs(rough[k] - exact[k]) / np.abs(exact[k])) <= 1e-14
+
+
+def test_pole_at_origin_flags_a_rigid_body_only():
+    A, B, C, D = defective_model()
+    assert SisoResponse((A, B, C, D)).pole_at_origin  # its first block is a double integrator
+    flexible = (A[2:, 2:], B[2:], C[:, 2:], D)
+    assert not SisoResponse(flexible).pole_at_origin
+    for omega, singular in ((1e-6, False), (1e-11, True)):  # σ_min/σ_max 8e-8 and 6e-13
+        slow = flexible[0].copy()
+        slow[-2:, -2:] = _mode(omega)
+        assert SisoResponse((slow, *flexible[1:])).pole_at_origin is singular
+
+
 def test_defective_and_coincident_modes_stay_exact():
     mats = defective_model()
     w = np.concatenate([np.geomspace(0.01, 1e4, 200), 10 + np.linspace(-0.2, 0.2, 41),
