@@ -106,16 +106,17 @@ def _block_diagonalize(T: np.ndarray):
     Y = np.eye(n, dtype=complex)
     ends = np.arange(1, n + 1)  # ends[k]: end (exclusive) of the block holding row k
     larger = []  # (start, end) of the blocks below row i that are larger than 1×1
+    gaps = lam[None, :] - lam[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):  # equal eigenvalues: inf/nan, merged
         for i in range(n - 2, -1, -1):
             g = T[i, i + 1:] @ Y[i + 1:, i + 1:]
-            gap = lam[i + 1:] - lam[i]
+            gap = gaps[i, i + 1:]
             y = Y[i, i + 1:]
             np.divide(g, gap, out=y)
             for k, e in larger:  # forward recursion y_K (T_KK - T_ii I) = g_K
                 for c in range(k + 1 - i - 1, e - i - 1):
                     y[c] = (g[c] - y[k - i - 1:c] @ T[k:c + i + 1, c + i + 1]) / gap[c]
-            if not np.max(np.abs(y)) <= _DECOUPLING_BOUND:  # also catches NaN
+            if not np.abs(y).max() <= _DECOUPLING_BOUND:  # also catches NaN
                 far = np.flatnonzero(~(np.abs(y) <= _DECOUPLING_BOUND))
                 end = int(ends[far[-1] + i + 1])
                 Y[i + 1:end, i + 1:end] = np.eye(end - i - 1)
