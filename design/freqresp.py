@@ -35,7 +35,8 @@ import math
 import numpy as np
 import scipy.linalg
 
-from arcsec.design.lti import abcd, rigid_tolerance
+from arcsec.design.lti import rigid_tolerance, siso_abcd
+from arcsec.design.zeros import transmission_zeros
 
 #: Largest entry (dimensionless) of a decoupling solution ``X`` that splits a group of
 #: eigenvalues of the Schur form off from the rest; a larger one keeps them in one block.
@@ -61,33 +62,6 @@ _ZTRCON = scipy.linalg.lapack.ztrcon
 _SINGULAR_RCOND = 1e-10
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
 _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4, 8])
-
-
-def siso_abcd(sys, what: str = "this analysis"):
-    """Return ``(A, B, C, D)`` of a SISO system, or raise ValueError naming its shape.
-
-    Parameters
-    ----------
-    sys : control.StateSpace or tuple of array_like
-        The system, as :func:`design.lti.abcd`.
-    what : str, optional
-        Name of the caller, used in the error message.
-
-    Returns
-    -------
-    A, B, C, D : numpy.ndarray
-        The matrices (A in 1/s), shapes (n, n), (n, 1), (1, n), (1, 1).
-
-    Raises
-    ------
-    ValueError
-        If the system has more than one input or output.
-    """
-    A, B, C, D = abcd(sys)
-    if D.shape != (1, 1):
-        raise ValueError(f"{what} needs a SISO system; got {D.shape[0]} output(s) "
-                         f"x {D.shape[1]} input(s)")
-    return A, B, C, D
 
 
 def _block_diagonalize(T: np.ndarray):
@@ -143,7 +117,7 @@ class SisoResponse:
     Parameters
     ----------
     sys : control.StateSpace or tuple of array_like
-        SISO system or its ``(A, B, C, D)`` (A in 1/s), as :func:`siso_abcd`.
+        SISO system or its ``(A, B, C, D)`` (A in 1/s), as :func:`design.lti.siso_abcd`.
 
     Attributes
     ----------
@@ -483,31 +457,6 @@ class SisoResponse:
         """
         return frequency_grid(self.poles, transmission_zeros(self._sys), *extra_roots,
                               n_log=n_log, origin_tol=self.origin_tol)
-
-
-def transmission_zeros(sys) -> np.ndarray:
-    """Finite zeros of a SISO system (1/s): finite eigenvalues of the Rosenbrock pencil (QZ).
-
-    Parameters
-    ----------
-    sys : control.StateSpace or tuple of array_like
-        SISO system, as :func:`siso_abcd`.
-
-    Returns
-    -------
-    numpy.ndarray of complex
-        The finite transmission zeros (1/s).
-    """
-    A, B, C, D = siso_abcd(sys, "transmission_zeros")
-    n = A.shape[0]
-    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    M = np.block([[A * scale[None, :] / scale[:, None], B / scale[:, None]],
-                  [C * scale[None, :], D]])
-    N = np.zeros_like(M)
-    N[:n, :n] = np.eye(n)
-    alpha, beta = scipy.linalg.eigvals(M, N, homogeneous_eigvals=True)
-    finite = np.abs(beta) > 1e-10 * np.abs(alpha)
-    return alpha[finite] / beta[finite]
 
 
 def frequency_grid(*root_sets, n_log: int = 2000, decades: float = 2.0,

@@ -27,9 +27,8 @@ from typing import ClassVar
 import numpy as np
 import scipy.optimize
 
-from arcsec.design.freqresp import siso_abcd
 from arcsec.design.hessenberg import RankOneFamily
-from arcsec.design.lti import flexible_eigenvalues, rigid_tolerance, spectral_abscissa
+from arcsec.design.lti import flexible_eigenvalues, rigid_tolerance, siso_abcd, spectral_abscissa
 
 _TINY = np.finfo(float).tiny
 

@@ -63,6 +63,33 @@ def abcd(sys) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return A, B, C, D
 
 
+def siso_abcd(sys, what: str = "this analysis"):
+    """Return ``(A, B, C, D)`` of a SISO system, or raise ValueError naming its shape.
+
+    Parameters
+    ----------
+    sys : control.StateSpace or tuple of array_like
+        The system, as :func:`abcd`.
+    what : str, optional
+        Name of the caller, used in the error message.
+
+    Returns
+    -------
+    A, B, C, D : numpy.ndarray
+        The matrices (A in 1/s), shapes (n, n), (n, 1), (1, n), (1, 1).
+
+    Raises
+    ------
+    ValueError
+        If the system has more than one input or output.
+    """
+    A, B, C, D = abcd(sys)
+    if D.shape != (1, 1):
+        raise ValueError(f"{what} needs a SISO system; got {D.shape[0]} output(s) "
+                         f"x {D.shape[1]} input(s)")
+    return A, B, C, D
+
+
 def rigid_tolerance(A: np.ndarray) -> float:
     """Modulus below which an eigenvalue of ``A`` counts as a numerical zero (rad/s).
 

@@ -32,9 +32,9 @@ import numpy as np
 import pandas as pd
 import scipy.optimize
 
-from arcsec.design.freqresp import SisoResponse, siso_abcd, zoomed_maxima
+from arcsec.design.freqresp import SisoResponse, zoomed_maxima
 from arcsec.design.locus import closed_loop_matrix
-from arcsec.design.lti import abcd, flexible_eigenvalues
+from arcsec.design.lti import abcd, flexible_eigenvalues, siso_abcd
 
 _BRENT = {"xtol": np.finfo(float).tiny, "rtol": 1e-12}
 _PEAK_CANDIDATE_RATIO = 0.9  # grid local maxima within 10 % of the grid maximum are refined

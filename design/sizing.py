@@ -311,9 +311,10 @@ def _grid_margins(plant: control.StateSpace, loop: PointingLoop,
     :func:`loop_margins`' (exact crossings); the search re-checks its answer with them.
     """
     from arcsec.design.disk_margin import disk_peak
-    from arcsec.design.freqresp import SisoResponse, frequency_grid, transmission_zeros
+    from arcsec.design.freqresp import SisoResponse, frequency_grid
     from arcsec.design.loops import complementary_sensitivity
     from arcsec.design.lti import flexible_eigenvalues
+    from arcsec.design.zeros import transmission_zeros
 
     A, B, C = complementary_sensitivity(plant, loop)
     first = SisoResponse((A, B[:, :1], C[:1], np.zeros((1, 1))))
