@@ -58,6 +58,10 @@ _TRMM = scipy.linalg.blas.ztrmm
 _ZTRTRS = scipy.linalg.lapack.ztrtrs
 _TRSM = scipy.linalg.blas.ztrsm
 _ZTRCON = scipy.linalg.lapack.ztrcon
+_ZTREXC = scipy.linalg.lapack.ztrexc
+#: A block of the block-diagonal form larger than this (rows) makes the Schur form be
+#: reordered by eigenvalue modulus (:func:`_by_modulus`) and split again.
+_LARGE_BLOCK = 8
 #: Reciprocal condition number (dimensionless) at or below which ``A`` counts as singular.
 _SINGULAR_RCOND = 1e-10
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
@@ -100,6 +104,35 @@ def _block_diagonalize(T: np.ndarray):
     return np.unique(np.concatenate(([0], ends))), Y
 
 
+def _by_modulus(T: np.ndarray, Z: np.ndarray, starts: np.ndarray, Y: np.ndarray):
+    """The Schur form reordered by eigenvalue modulus, if that gives a smaller largest block.
+
+    :func:`_block_diagonalize` can only merge contiguous rows, so two close
+    eigenvalues far apart on the diagonal (the rigid-body zeros at both ends, the
+    repeated filter poles of identical channels) pull every row between them into
+    one block. Sorted by modulus (LAPACK ``ztrexc`` swaps, unitary, ``Z`` updated
+    with them), close eigenvalues sit together and the blocks stay small: the
+    six-body IOG loop broken at one torquer has one 68-row block in LAPACK's order
+    and at most 16 rows sorted.
+
+    Returns ``(T, Z, starts, Y)``: the reordered ones, or the given ones when
+    reordering does not shrink the largest block.
+    """
+    T2, Z2 = np.array(T, order="F"), np.array(Z, order="F")  # copies: ztrexc overwrites
+    at = list(range(T.shape[0]))  # at[k]: original diagonal index now at position k
+    for k, want in enumerate(np.argsort(np.abs(np.diag(T)), kind="stable")):
+        here = at.index(want)
+        if here != k:
+            T2, Z2, info = _ZTREXC(T2, Z2, here + 1, k + 1, overwrite_a=1, overwrite_q=1)
+            if info:
+                return T, Z, starts, Y
+            at.insert(k, at.pop(here))
+    starts2, Y2 = _block_diagonalize(T2)
+    if np.diff(starts2).max() < np.diff(starts).max():
+        return np.ascontiguousarray(T2), np.ascontiguousarray(Z2), starts2, Y2
+    return T, Z, starts, Y
+
+
 class SisoResponse:
     """Frequency response ``G(jω) = C (jωI - A)^-1 B + D`` of a SISO system.
 
@@ -135,6 +168,8 @@ class SisoResponse:
         _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
         T, Z = scipy.linalg.schur(A * scale[None, :] / scale[:, None], output="complex")
         starts, Y = _block_diagonalize(T)
+        if np.diff(starts).max(initial=0) > _LARGE_BLOCK:
+            T, Z, starts, Y = _by_modulus(T, Z, starts, Y)
         sizes = np.diff(starts)
         # Block coordinates w in the order: the 1×1 blocks, then the larger blocks grouped
         # by size (block-major), so each group is a (blocks, size, columns) view.

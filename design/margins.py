@@ -54,6 +54,8 @@ _PEAK_RTOL = 1e-10
 #: Zoom levels of the fallback extremum search (:func:`_zoomed_extrema`): each narrows a
 #: bracket 16-fold, so 8 leave 2.3e-10 of it (about 1e-12 of ω on the default grid).
 _ZOOM_LEVELS_EXACT = 8
+#: The last zoom levels, on the exact response (the first ones zoom on the scan).
+_ZOOM_LEVELS_REFINED = 3
 #: Newton refinement of crossings: converged when the predicted relative error of the
 #: next point (quadratic convergence, from the curvature) is below this.
 _NEWTON_PREDICTED = 1e-16
@@ -536,19 +538,31 @@ class _LoopFunctions:
 def _zoomed_extrema(resp: SisoResponse, lo: np.ndarray, hi: np.ndarray, value) -> np.ndarray:
     """Frequencies (rad/s) maximising ``value(j, L)`` in each bracket ``[lo_j, hi_j]``.
 
-    ``value(j, L)`` maps exact values ``L(jω)`` of bracket ``j`` to reals. Batched
-    zooming (:func:`design.freqresp.zoomed_maxima`) on the exact response, to
-    ``16**-`` :data:`_ZOOM_LEVELS_EXACT` of each bracket: the fallback where Newton on
-    the slope has no bracket (a slope at noise level, a flat top).
+    ``value(j, L)`` maps values ``L(jω)`` of bracket ``j`` to reals. Batched zooming
+    (:func:`design.freqresp.zoomed_maxima`), to ``16**-`` :data:`_ZOOM_LEVELS_EXACT` of
+    each bracket: the fallback where Newton on the slope has no bracket (a slope at
+    noise level, a flat top, or a dip and a peak between two grid points). The first
+    levels zoom on the unrefined scan (O(n) per point), the last
+    :data:`_ZOOM_LEVELS_REFINED` on the exact response: where the two differ the scan
+    can only pick a point whose exact value is within twice the scan's error (about
+    1e-10 relative, 1e-8 beside a pole) of the best, and on the wide brackets of the
+    first levels the values it compares differ far more than that.
     """
     if lo.size == 0:
         return np.zeros(0)
 
-    def values_at(grid):
-        L = resp(grid.ravel()).reshape(grid.shape)
-        return np.vstack([value(j, L[j]) for j in range(grid.shape[0])])
+    def values_on(response):
+        def values_at(grid):
+            L = response(grid.ravel()).reshape(grid.shape)
+            return np.vstack([value(j, L[j]) for j in range(grid.shape[0])])
+        return values_at
 
-    return zoomed_maxima(values_at, np.column_stack((lo, hi)), levels=_ZOOM_LEVELS_EXACT)
+    coarse = _ZOOM_LEVELS_EXACT - _ZOOM_LEVELS_REFINED
+    w = zoomed_maxima(values_on(resp.scan), np.column_stack((lo, hi)), levels=coarse)
+    half = (hi - lo) / (2 * 16 ** coarse)  # the bracket the next level searches, at most
+    return zoomed_maxima(values_on(resp), np.column_stack((np.maximum(lo, w - half),
+                                                          np.minimum(hi, w + half))),
+                         levels=_ZOOM_LEVELS_REFINED)
 
 
 def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):

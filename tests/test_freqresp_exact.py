@@ -179,3 +179,19 @@ def test_with_io_is_exact_for_another_input_and_output():
     assert np.max(np.abs(other(w) - ref) / np.abs(ref)) <= 1e-12
     fresh = SisoResponse(mats)
     np.testing.assert_allclose(other.scan(w), fresh.scan(w), rtol=1e-9)
+
+
+def test_a_reordering_that_does_not_help_leaves_a_consistent_form():
+    """Six identical modes (a 12-eigenvalue block in any order, all of one modulus): the
+    reordering by modulus is tried and dropped, and the original Schur form, untouched by
+    the swaps tried on a copy, gives the exact response."""
+    A = scipy.linalg.block_diag(*[_mode(10.0)] * 6, _mode(3.0), _mode(400.0))
+    rng = np.random.default_rng(5)
+    n = A.shape[0]
+    mats = (A, rng.uniform(0.5, 1.0, (n, 1)), rng.uniform(0.5, 1.0, (1, n)), np.zeros((1, 1)))
+    resp = SisoResponse(mats)
+    assert max(g[2] for g in resp._groups) > 8  # the large block stays
+    w = np.concatenate([np.geomspace(0.1, 1e4, 100), 10 + np.linspace(-0.2, 0.2, 21)])
+    ref = np.array([lu_response(mats, x) for x in w])
+    assert np.max(np.abs(resp(w) - ref) / np.abs(ref)) <= 1e-12
+    assert np.max(np.abs(resp.scan(w) - ref) / np.abs(ref)) <= 1e-10

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.optimize
 
 from arcsec.design.locus import root_locus
@@ -124,3 +125,58 @@ def test_time_response_split_on_the_defective_six_body_loop():
     seq = simulate_foh(mats, ours.t[:2000], ours.u[:2000], return_states=True,
                        method="sequential")
     assert np.max(np.abs(states.x - seq.x)) <= 1e-9 * np.max(np.abs(seq.x))
+
+
+def test_reordered_schur_form_keeps_blocks_small_and_the_response_exact(iog_loop):
+    """Identical filter poles on three channels and rigid-body zeros at both ends of LAPACK's
+    Schur order would pull all but one row into one block; sorted by modulus the largest
+    block is the rigid-body cluster with the slowest modes, and the response stays exact."""
+    from arcsec.design.freqresp import SisoResponse, _block_diagonalize
+
+    L, mats, _ = iog_loop
+    A = mats[0]
+    _, (s, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    T = scipy.linalg.schur(A * s[None, :] / s[:, None], output="complex")[0]
+    assert np.diff(_block_diagonalize(T)[0]).max() > 40  # in LAPACK's order
+    resp = SisoResponse(L)
+    assert max(g[2] for g in resp._groups) <= 16
+    # LU in these physical coordinates is itself only normwise accurate: about 1e-10 relative
+    # near the slowest modes above 1 rad/s, and 1e-7 at 0.01 rad/s, where (jwI - A) of this
+    # free-floating loop has a condition number near 1e8 (|L| ~ 1e7)
+    poles = resp.poles[resp.poles.imag > 1.0]
+    w = np.concatenate([np.geomspace(1.0, 1e3, 60), poles.imag, poles.imag * (1 + 1e-3)])
+    ref = _response(mats, w)
+    assert np.max(np.abs(resp(w) - ref) / np.abs(ref)) <= 1e-9
+    fast = w >= 5.0
+    assert np.max(np.abs(resp(w[fast]) - ref[fast]) / np.abs(ref[fast])) <= 1e-12
+
+
+def test_zoomed_peaks_equal_a_zoom_on_exact_values_only(iog_loop):
+    """The fallback zoom (dips and peaks Newton cannot bracket: this loop has 53) runs its
+    first levels on the unrefined scan; its maxima equal an all-exact zoom's."""
+    import arcsec.design.margins as margins
+    from arcsec.design.freqresp import SisoResponse, zoomed_maxima
+
+    L, _, n_free = iog_loop
+    seen = []
+    zoom = margins._zoomed_extrema
+
+    def record(resp, lo, hi, value):
+        out = zoom(resp, lo, hi, value)
+        seen.append((resp, lo, hi, value, out))
+        return out
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(margins, "_zoomed_extrema", record)
+        loop_margins(L, n_rigid=n_free, n_grid=300)
+    resp, lo, hi, value, ours = max(seen, key=lambda s: s[1].size)
+    assert isinstance(resp, SisoResponse) and lo.size >= 20
+
+    def exact(grid):
+        v = resp(grid.ravel()).reshape(grid.shape)
+        return np.vstack([value(j, v[j]) for j in range(grid.shape[0])])
+
+    ref = zoomed_maxima(exact, np.column_stack((lo, hi)), levels=margins._ZOOM_LEVELS_EXACT)
+    ours_v = np.array([value(j, resp(np.array([w])))[0] for j, w in enumerate(ours)])
+    ref_v = np.array([value(j, resp(np.array([w])))[0] for j, w in enumerate(ref)])
+    assert np.max(np.abs(ours_v - ref_v) / np.abs(ref_v)) <= 1e-12
