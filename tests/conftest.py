@@ -58,6 +58,8 @@ class LazyOutcomes(Mapping):
         if name not in STUDIES:
             raise KeyError(name)
         if name not in self._done:
+            for dep in getattr(STUDIES[name], "DEPENDS", ()):
+                self[dep]  # under its own lock: a worker computing it is waited for, not repeated
             lock = self._cache_dir / f"{name}.lock"
             with open(lock, "w") as fh, _env("ARCSEC_CACHE_DIR", str(self._cache_dir)):
                 fcntl.flock(fh, fcntl.LOCK_EX)  # another worker computing it: wait, then hit
