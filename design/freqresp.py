@@ -343,10 +343,10 @@ class SisoResponse:
                 if step == 0 and derivatives:
                     both = self._block_solve(np.hstack((rhs, w)), np.concatenate((s, s)))
                     dw, w = both[:, :k], both[:, k:]
-                    d_values.append(-1j * (self._c @ w))
+                    d_values.append(self._derivative(1, w))
                     for order in range(2, derivatives + 1):
                         w = self._block_solve(w, s)
-                        d_values.append(math.factorial(order) * (-1j) ** order * (self._c @ w))
+                        d_values.append(self._derivative(order, w))
                 else:
                     dw = self._block_solve(rhs, s)
                 if step == _REFINEMENT_MAX - 1:
@@ -460,9 +460,14 @@ class SisoResponse:
             w = np.broadcast_to(self._b[:, None], (self._b.size, s.size))
             for order in range(3 if second else 2):
                 w = self._block_solve(w, s)
-                out.append(math.factorial(order) * (-1j) ** order * (self._c @ w))
+                out.append(self._derivative(order, w))
         out[0] = out[0] + self._d
         return tuple(out)
+
+    def _derivative(self, order: int, w: np.ndarray) -> np.ndarray:
+        """``d^k G/dω^k = k! (-j)^k c (sI - D)^-(k+1) b`` from ``w = (sI - D)^-(k+1) b``
+        (block form; k = 0 is ``G - D``)."""
+        return math.factorial(order) * (-1j) ** order * (self._c @ w)
 
     @property
     def pole_at_origin(self) -> bool:

@@ -53,7 +53,7 @@ _EXTREMUM_RTOL = 1e-12
 _PEAK_RTOL = 1e-10
 #: Zoom levels of the fallback extremum search (:func:`_zoomed_extrema`): each narrows a
 #: bracket 16-fold, so 8 leave 2.3e-10 of it (about 1e-12 of ω on the default grid).
-_ZOOM_LEVELS_EXACT = 8
+_ZOOM_LEVELS_FALLBACK = 8
 #: The last zoom levels, on the exact response (the first ones zoom on the scan).
 _ZOOM_LEVELS_REFINED = 3
 #: Newton refinement of crossings: converged when the predicted relative error of the
@@ -498,7 +498,8 @@ class _LoopFunctions:
         return self.evaluate(w, label)[:3]
 
     def evaluate(self, w: np.ndarray, label: np.ndarray):
-        """``(f, df/dω, d²f/dω², L)``, as :meth:`__call__`, with the exact ``L(jω)``."""
+        """``(f, df/dω, d²f/dω², L)``, as :meth:`__call__`, with ``L(jω)`` (exact, or the
+        unrefined block-form value with ``exact=False``)."""
         value, d1, d2 = self._slopes(w, second=True)
         # The derivatives of log|L| and sin∠L (labels 0-3), for every point at once.
         size = np.abs(value)
@@ -539,7 +540,7 @@ def _zoomed_extrema(resp: SisoResponse, lo: np.ndarray, hi: np.ndarray, value) -
     """Frequencies (rad/s) maximising ``value(j, L)`` in each bracket ``[lo_j, hi_j]``.
 
     ``value(j, L)`` maps values ``L(jω)`` of bracket ``j`` to reals. Batched zooming
-    (:func:`design.freqresp.zoomed_maxima`), to ``16**-`` :data:`_ZOOM_LEVELS_EXACT` of
+    (:func:`design.freqresp.zoomed_maxima`), to ``16**-`` :data:`_ZOOM_LEVELS_FALLBACK` of
     each bracket: the fallback where Newton on the slope has no bracket (a slope at
     noise level, a flat top, or a dip and a peak between two grid points). The first
     levels zoom on the unrefined scan (O(n) per point), the last
@@ -557,7 +558,7 @@ def _zoomed_extrema(resp: SisoResponse, lo: np.ndarray, hi: np.ndarray, value) -
             return np.vstack([value(j, L[j]) for j in range(grid.shape[0])])
         return values_at
 
-    coarse = _ZOOM_LEVELS_EXACT - _ZOOM_LEVELS_REFINED
+    coarse = _ZOOM_LEVELS_FALLBACK - _ZOOM_LEVELS_REFINED
     w = zoomed_maxima(values_on(resp.scan), np.column_stack((lo, hi)), levels=coarse)
     half = (hi - lo) / (2 * 16 ** coarse)  # the bracket the next level searches, at most
     return zoomed_maxima(values_on(resp), np.column_stack((np.maximum(lo, w - half),

@@ -53,12 +53,13 @@ class LazyOutcomes(Mapping):
 
     def __getitem__(self, name: str):
         from arcsec.studies.framework.runner import run_named
+        from arcsec.studies.framework.schedule import dependencies
         from arcsec.studies.registry import STUDIES
 
         if name not in STUDIES:
             raise KeyError(name)
         if name not in self._done:
-            for dep in getattr(STUDIES[name], "DEPENDS", ()):
+            for dep in dependencies(name):
                 self[dep]  # under its own lock: a worker computing it is waited for, not repeated
             lock = self._cache_dir / f"{name}.lock"
             with open(lock, "w") as fh, _env("ARCSEC_CACHE_DIR", str(self._cache_dir)):

@@ -176,7 +176,7 @@ def test_zoomed_peaks_equal_a_zoom_on_exact_values_only(iog_loop):
         v = resp(grid.ravel()).reshape(grid.shape)
         return np.vstack([value(j, v[j]) for j in range(grid.shape[0])])
 
-    ref = zoomed_maxima(exact, np.column_stack((lo, hi)), levels=margins._ZOOM_LEVELS_EXACT)
+    ref = zoomed_maxima(exact, np.column_stack((lo, hi)), levels=margins._ZOOM_LEVELS_FALLBACK)
     ours_v = np.array([value(j, resp(np.array([w])))[0] for j, w in enumerate(ours)])
     ref_v = np.array([value(j, resp(np.array([w])))[0] for j, w in enumerate(ref)])
     assert np.max(np.abs(ours_v - ref_v) / np.abs(ref_v)) <= 1e-12
