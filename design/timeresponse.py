@@ -15,15 +15,18 @@ Propagation (``method``):
   scalar recurrence ``z[k+1] = mu z[k] + g[k]``, ``mu = exp(lam h)``, per
   eigenvalue; only one eigenvalue of each complex-conjugate pair is kept (the
   other is its conjugate). Where the input is nonzero, the input terms of a
-  stretch come from one matrix product and each recurrence runs in C
-  (``scipy.signal.lfilter``). Where the input is zero (before, between and
+  stretch come from one matrix product and all recurrences advance together by
+  a prefix scan (:func:`_linear_scan`, ceil(log2 L) vectorised passes for L
+  steps). Where the input is zero (before, between and
   after the pulses of a disturbance) the response is the free response
   ``z[s+j] = exp(lam h j) z[s]``, evaluated in closed form. Outputs (and states
   on request) are formed from ``z`` stretch by stretch. The rounding error
   grows with the condition number of ``V``.
 * ``"sequential"``: the recursion in the original coordinates, one
   matrix-vector product per step after the input terms of all steps are
-  formed by one matrix product. Always applicable (defective ``A``, e.g. rigid
+  formed by one matrix product (for models of at most
+  :data:`_SCAN_MAX_STATES` states the matrix prefix scan
+  :func:`_matrix_scan` instead). Always applicable (defective ``A``, e.g. rigid
   modes).
 * ``"auto"`` (default): modal when ``cond(V) <= MODAL_COND_LIMIT`` *and* the
   modal path's error bound (:func:`modal_error_bound`) is at most
@@ -56,7 +59,6 @@ from typing import Protocol
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from arcsec.design.lti import abcd
 
@@ -70,13 +72,17 @@ MODAL_COND_LIMIT = 1e6
 #: Largest modal error bound, relative to the output peak, for which ``method="auto"`` keeps
 #: the modal path (else it falls back to the exact sequential or split propagation).
 MODAL_ERROR_LIMIT = 1e-10
-#: Runs of equal steps shorter than this are stepped elementwise instead of by lfilter.
+#: Free stretches shorter than this are stepped one mat-vec at a time (no power tables).
 _SHORT_RUN = 32
+#: Largest model stepped by :func:`_matrix_scan` where the input is nonzero; above it the
+#: O(n^3 log L) powers cost more than L sequential mat-vecs.
+_SCAN_MAX_STATES = 24
 #: Reciprocal condition number below which "auto" treats ``A`` as singular (free modes).
 _SINGULAR_RCOND = 1e-10
 _METHODS = ("auto", "modal", "sequential")
 #: Sylvester solver for quasi-triangular (real Schur form) coefficients: no Schur forms redone.
 _TRSYL = scipy.linalg.lapack.get_lapack_funcs("trsyl", dtype=np.float64)
+_GETRF, _GECON = scipy.linalg.lapack.get_lapack_funcs(("getrf", "gecon"), dtype=np.float64)
 
 
 @dataclass(frozen=True, eq=False)
@@ -239,7 +245,8 @@ def _modal_basis(A: np.ndarray) -> _ModalBasis:
 
 
 def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np.ndarray,
-                      span: float, n_steps: int) -> float:
+                      span: float, n_steps: int,
+                      balanced: tuple[np.ndarray, np.ndarray] | None = None) -> float:
     """First-order estimate of ``max_t |Δy(t)|`` (output units) of the modal path.
 
     Eigenvalue λ_i (right vector
@@ -269,6 +276,8 @@ def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np
         Duration of the run (s).
     n_steps : int
         Number of steps of the run.
+    balanced : (numpy.ndarray, numpy.ndarray), optional
+        ``A`` balanced, as :func:`_balance` returns it, when the caller has it already.
 
     Returns
     -------
@@ -278,7 +287,7 @@ def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np
     eps = np.finfo(float).eps
     if not np.isfinite(basis.cond):
         return np.inf
-    Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    Ab, scale = _balance(A) if balanced is None else balanced
     kappa = (np.linalg.norm(basis.v / scale[:, None], axis=0)
              * np.linalg.norm(basis.w * scale[None, :], axis=1))
     out = np.linalg.norm(C @ basis.v, axis=0) * basis.weight * zmax
@@ -314,6 +323,24 @@ def _free_response(observe: np.ndarray, lam_h: np.ndarray, z: np.ndarray,
     return (left @ lo).reshape(observe.shape[0], -1)[:, 1:length + 1].real.T
 
 
+def _linear_scan(lam_h: np.ndarray, z0: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``z[j] = exp(lam_h) z[j-1] + g[:, j-1]`` for ``j = 1..L`` from ``z0``, as (k, L).
+
+    A prefix scan (Hillis & Steele) over all k coordinates at once: after the
+    pass with shift s each column holds the sum of its last 2s input terms, each
+    weighted by ``exp(lam_h d)`` for its distance d, so ceil(log2 L) vectorised
+    passes replace L sequential steps; the weights come from ``exp`` directly,
+    not from repeated products.
+    """
+    zr = g.copy()
+    zr[:, 0] += np.exp(lam_h) * z0
+    shift = 1
+    while shift < zr.shape[1]:
+        zr[:, shift:] += np.exp(lam_h * shift)[:, None] * zr[:, :-shift]
+        shift *= 2
+    return zr
+
+
 def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretisation],
                      u: np.ndarray, x0: np.ndarray, observe: np.ndarray) -> np.ndarray:
     """``Re(observe @ z[k])`` (N, r) for the modal coordinates ``z`` of the exact FOH recursion,
@@ -321,8 +348,7 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretis
 
     Stretches with zero input are free responses ``z[s+j] = exp(lam h j) z[s]``
     (:func:`_free_response`); on the others the input terms come from one
-    product per stretch and the recursion runs by lfilter per eigenvalue
-    (elementwise steps for short stretches).
+    product per stretch and the recurrences advance by :func:`_linear_scan`.
     """
     gams = [basis.w @ np.hstack([d.gamma0, d.gamma1]) for d in discs]
     pairs = _input_pairs(u)
@@ -339,16 +365,7 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretis
             z = z * np.exp(lam_h * (end - start))
             zmax = np.maximum(zmax, np.abs(z))  # |z| is monotone along a free stretch
             continue
-        g = _complex_times_real(gams[grp], pairs[start:end])
-        mu = np.exp(lam_h)
-        zr = np.empty_like(g)
-        if end - start < _SHORT_RUN:
-            for j in range(end - start):
-                z = mu * z + g[:, j]
-                zr[:, j] = z
-        else:
-            for i, mu_i in enumerate(mu):
-                zr[i] = scipy.signal.lfilter([1.0], [1.0, -mu_i], g[i], zi=[mu_i * z[i]])[0]
+        zr = _linear_scan(lam_h, z, _complex_times_real(gams[grp], pairs[start:end]))
         out[start + 1:end + 1] = (observe @ zr).real.T
         zmax = np.maximum(zmax, np.max(np.abs(zr), axis=1))
         z = zr[:, -1]
@@ -397,16 +414,18 @@ class _FreeSplit:
         return y, x, bound
 
 
-def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray):
+def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray,
+                balanced: tuple[np.ndarray, np.ndarray]):
     """A :class:`_FreeSplit` of ``A``, or None when it has no free block or R is ill-conditioned.
 
-    ``A`` is first balanced by a diagonal similarity (scipy ``matrix_balance``),
-    which keeps the rest block's eigenvectors well conditioned when states of
-    very different scale (m, rad, controller integrals) are mixed.
+    ``balanced`` is ``(Ab, scale)``: ``A`` balanced by a diagonal similarity
+    (:func:`_balance`), which keeps the rest block's eigenvectors well
+    conditioned when states of very different scale (m, rad, controller
+    integrals) are mixed.
     """
     from arcsec.design.lti import rigid_tolerance
 
-    Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    Ab, scale = balanced
     tol = rigid_tolerance(Ab)
     T, Z, nf = scipy.linalg.schur(Ab, output="real", sort=lambda re, im: np.hypot(re, im) < tol)
     n = A.shape[0]
@@ -469,9 +488,27 @@ def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.n
             x[start + 1:end + 1] = _matrix_powers_times(d.phi, x[start], end - start)
             continue
         w = pairs[start:end] @ np.hstack([d.gamma0, d.gamma1]).T
+        if x0.size <= _SCAN_MAX_STATES:
+            x[start + 1:end + 1] = _matrix_scan(d.phi, x[start], w)
+            continue
         for j in range(end - start):
             x[start + j + 1] = d.phi @ x[start + j] + w[j]
     return x
+
+
+def _matrix_scan(phi: np.ndarray, x0: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``x[j] = phi x[j-1] + w[j-1]`` for ``j = 1..L`` from ``x0``, as (L, n).
+
+    The prefix scan of :func:`_linear_scan` with matrix weights ``phi^s``
+    (repeated squaring): ceil(log2 L) products of the whole stretch.
+    """
+    xs = w.copy()
+    xs[0] += phi @ x0
+    power, shift = phi, 1
+    while shift < xs.shape[0]:
+        xs[shift:] += xs[:-shift] @ power.T
+        power, shift = power @ power, 2 * shift
+    return xs
 
 
 def _check_continuous(sys) -> None:
@@ -480,19 +517,35 @@ def _check_continuous(sys) -> None:
         raise ValueError("simulate_foh needs a continuous-time model")
 
 
-def _paths(A: np.ndarray, method: str) -> tuple[str, ...]:
+def _balance(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(D^-1 A D, diag(D))``: scipy's diagonal balancing, without permutations."""
+    Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    return Ab, scale
+
+
+def _singular(Ab: np.ndarray) -> bool:
+    """Whether LAPACK's 1-norm condition estimate (``gecon`` on the LU factors) of ``Ab``
+    puts its reciprocal below :data:`_SINGULAR_RCOND` (exactly singular included)."""
+    lu, _, info = _GETRF(Ab)
+    if info > 0:
+        return True
+    rcond, _ = _GECON(lu, np.linalg.norm(Ab, 1), norm="1")
+    return rcond < _SINGULAR_RCOND
+
+
+def _paths(Ab: np.ndarray | None, method: str) -> tuple[str, ...]:
     """Propagations to try, in order, before the sequential one (always applicable).
 
-    "auto" tries "split" first when ``A`` is numerically singular (reciprocal
-    1-norm condition number of the balanced matrix below :data:`_SINGULAR_RCOND`):
-    free modes at the origin then make ``A`` defective and the full modal basis
-    useless, so its eigen-decomposition would be wasted. Otherwise "modal" first.
+    ``Ab`` is the balanced state matrix (:func:`_balance`; None when ``A`` is empty or
+    ``method`` is not "auto").
+    "auto" tries "split" first when ``A`` is numerically singular
+    (:func:`_singular`): free modes at the origin then make ``A`` defective and the
+    full modal basis useless, so its eigen-decomposition would be wasted.
+    Otherwise "modal" first.
     """
-    if method != "auto" or A.shape[0] == 0:
+    if method != "auto" or Ab is None:
         return ("modal",) if method == "modal" else ()
-    Ab = scipy.linalg.matrix_balance(A, permute=False)[0]
-    singular = np.linalg.cond(Ab, 1) > 1 / _SINGULAR_RCOND
-    return ("split", "modal") if singular else ("modal", "split")
+    return ("split", "modal") if _singular(Ab) else ("modal", "split")
 
 
 def _labels(sys, n: int, m: int, p: int) -> tuple[tuple[str, ...], ...]:
@@ -564,7 +617,8 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
         return method != "auto" or bound <= MODAL_ERROR_LIMIT * peak
 
     y, x, label, bound = None, None, "sequential", float("nan")
-    for path in _paths(A, method):
+    balanced = _balance(A) if method == "auto" and n else None
+    for path in _paths(None if balanced is None else balanced[0], method):
         if path == "modal":
             basis = _modal_basis(A)
             if basis.cond > MODAL_COND_LIMIT:
@@ -574,9 +628,9 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
                 continue
             discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
             y, x, zmax = _modal_outputs(basis, steps, discs, u, x0, C, return_states)
-            bound = modal_error_bound(basis, A, C, zmax, span, t.size - 1)
+            bound = modal_error_bound(basis, A, C, zmax, span, t.size - 1, balanced)
         else:
-            split = _split_free(A, B, C, x0)
+            split = _split_free(A, B, C, x0, balanced)
             if split is None:
                 continue
             y, x, bound = split.simulate(steps, u, return_states, span)

@@ -248,3 +248,43 @@ def test_discrete_time_model_is_rejected():
                           dt=0.1)
     with pytest.raises(ValueError, match="continuous"):
         simulate_profile(discrete, CrewMotionProfile(), 1.0, 0.1, (0, 1, 2))
+
+
+@pytest.mark.parametrize("length", [1, 2, 3, 7, 64, 161, 1000])
+def test_linear_scan_equals_the_step_by_step_recurrence(length):
+    """The prefix scan of the modal recurrences against extended-precision steps."""
+    from arcsec.design.timeresponse import _linear_scan
+
+    rng = np.random.default_rng(length)
+    k = 12
+    lam_h = -rng.uniform(0, 0.05, k) + 1j * rng.uniform(-1, 1, k)
+    lam_h[:3] = -1e-9 + 1j * rng.uniform(-1e-3, 1e-3, 3)  # nearly undamped, slow
+    z0 = rng.standard_normal(k) + 1j * rng.standard_normal(k)
+    g = rng.standard_normal((k, length)) + 1j * rng.standard_normal((k, length))
+    mu, z = np.exp(lam_h.astype(np.clongdouble)), z0.astype(np.clongdouble)
+    ref = np.empty(g.shape, dtype=np.clongdouble)
+    for j in range(length):
+        z = mu * z + g[:, j]
+        ref[:, j] = z
+    scale = np.abs(ref).max(axis=1, keepdims=True)
+    assert np.max(np.abs(_linear_scan(lam_h, z0, g) - ref) / scale) < 1e-14
+
+
+@pytest.mark.parametrize("length", [1, 2, 5, 64, 161])
+def test_matrix_scan_equals_the_step_by_step_recurrence(length):
+    """The matrix prefix scan on a free block (Jordan blocks at the origin) and a stable one."""
+    from arcsec.design.timeresponse import _matrix_scan
+
+    rng = np.random.default_rng(length)
+    free = np.diag(np.ones(5), 1)[:6, :6] * 0.3              # nilpotent: powers grow
+    stable = rng.standard_normal((6, 6))
+    stable -= (np.max(np.linalg.eigvals(stable).real) + 0.5) * np.eye(6)
+    for A in (free, stable):
+        phi = foh_discretise((A, np.ones((6, 1)), np.ones((1, 6)), np.zeros((1, 1))), 0.01).phi
+        x0, w = rng.standard_normal(6), rng.standard_normal((length, 6))
+        ref, x = np.empty((length, 6)), x0.astype(np.longdouble)
+        for j in range(length):
+            x = phi.astype(np.longdouble) @ x + w[j]
+            ref[j] = x
+        err = np.abs(_matrix_scan(phi, x0, w) - ref) / np.abs(ref).max(axis=0)
+        assert err.max() < 1e-13
