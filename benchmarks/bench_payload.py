@@ -164,9 +164,9 @@ def _neutral_rows() -> list[dict]:
     change of a 400-point scan.
     """
     from arcsec.design.locus import imaginary_axis_crossings
-    from arcsec.design.loops import closed_loop_matrices, free_eigenvalue_count
+    from arcsec.design.loops import free_eigenvalue_count
     from arcsec.design.lti import spectral_abscissa
-    from arcsec.design.stiffness import family_from_model, neutral_stiffness
+    from arcsec.design.stiffness import loop_family, neutral_stiffness
     from arcsec.studies.ips.payload_metrics import CARRIER, NEUTRAL_GRID
 
     rows = []
@@ -178,9 +178,7 @@ def _neutral_rows() -> list[dict]:
         model, loop = get_entry(option).builder(p), om.loop(p)
         plant = model.to_statespace()
         n_free = free_eigenvalue_count(plant, loop)
-        family = family_from_model(model, CARRIER[option],
-                                   lambda m, lp=loop: closed_loop_matrices(m.to_statespace(),
-                                                                           lp)[0], n_free)
+        family = loop_family(model, CARRIER[option], loop, n_free)
         t_ours, ours = best_of(lambda f=family: neutral_stiffness(
             f, lo, hi, n_grid=NEUTRAL_GRID, complete=False))
         t_old, old = best_of(lambda f=family: imaginary_axis_crossings(

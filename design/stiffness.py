@@ -210,23 +210,24 @@ class CallableFamily:
         return spectral_abscissa(self.matrix(p), self.n_rigid)
 
 
-def family_from_model(model, term: str, matrix_of: Callable[[object], np.ndarray],
-                      n_rigid: int) -> StiffnessFamily:
-    """Stiffness family of connection ``term`` of a second-order model.
+def loop_family(model, term: str, loop, n_rigid: int) -> StiffnessFamily:
+    """Stiffness family of connection ``term`` of a second-order model with ``loop`` closed.
 
-    The closed loop is affine in the plant's state matrix, which is affine in the
-    stiffness and damping, so three evaluations give the family exactly; a fourth
-    (at p = 4) checks it.
+    The closed loop (:func:`design.loops.closed_loop_matrices`: plant states
+    ``[q, q']`` first, then the controller's) depends on the connection only
+    through the plant's lower blocks ``-M^-1 K`` and ``-M^-1 D``, so ``A0`` is the
+    loop closed once with the connection removed and ``A1``, ``A_half`` are
+    ``-M^-1 K_term`` and ``-M^-1 D_term`` in those blocks, exactly (no
+    differences of closed loops).
 
     Parameters
     ----------
-    model : object
-        Second-order model with ``scaled(term, factor, damping_factor)`` (see
-        :class:`plants.second_order.SecondOrderModel`); the factors are dimensionless.
+    model : plants.second_order.SecondOrderModel
+        Structural model with the connection ``term`` among its ``K_terms``.
     term : str
         Name of the connection (spring-damper) whose stiffness is scaled.
-    matrix_of : callable
-        Model -> closed-loop state matrix (1/s).
+    loop : design.loops.PointingLoop
+        The channels closed around the model.
     n_rigid : int
         Closed-loop eigenvalues at the origin.
 
@@ -237,16 +238,19 @@ def family_from_model(model, term: str, matrix_of: Callable[[object], np.ndarray
 
     Raises
     ------
-    ValueError
-        If the closed loop is not affine in the stiffness of ``term``.
+    KeyError
+        If the model has no connection ``term``.
     """
-    A0 = matrix_of(model.scaled(term, 0.0, 0.0))
-    family = StiffnessFamily(A0, matrix_of(model.scaled(term, 1.0, 0.0)) - A0,
-                             matrix_of(model.scaled(term, 0.0, 1.0)) - A0, n_rigid)
-    check = matrix_of(model.scaled(term, 4.0))
-    if not np.allclose(family.matrix(4.0), check, rtol=1e-9, atol=1e-9 * np.abs(check).max()):
-        raise ValueError(f"the closed loop is not affine in the stiffness of '{term}'")
-    return family
+    from arcsec.design.loops import closed_loop_matrices
+
+    A0 = closed_loop_matrices(model.scaled(term, 0.0, 0.0).to_statespace(), loop)[0]
+    n = len(model.coords)
+    M_inv = np.linalg.inv(model.M)
+    A1, A_half = np.zeros_like(A0), np.zeros_like(A0)
+    A1[n:2 * n, :n] = -M_inv @ model.K_terms[term]
+    if term in model.D_terms:
+        A_half[n:2 * n, n:2 * n] = -M_inv @ model.D_terms[term]
+    return StiffnessFamily(A0, A1, A_half, n_rigid)
 
 
 @dataclass(frozen=True)

@@ -3,6 +3,8 @@
 * :class:`design.hessenberg.RankOneFamily` (one reduction, one Hessenberg QR per
   member) against dense ``numpy.linalg.eigvals`` of ``A0 + k b c^T`` at random k,
   on the 62- and 202-state benchmark loops and on a dense random matrix.
+* :func:`design.stiffness.loop_family` against the loop closed around the scaled
+  model of each IPS option.
 * :func:`design.stiffness.neutral_stiffness` (batched grid, Newton on the
   critical eigenvalue) against a fine bisection of the spectral abscissa of the
   family's dense matrices: a 400-point geometric scan locates the topmost sign
@@ -17,10 +19,13 @@ import scipy.optimize
 
 from arcsec.design.controllers import pd_rolloff_controller
 from arcsec.design.hessenberg import RankOneFamily
+from arcsec.design.loops import closed_loop_matrices
 from arcsec.design.lti import spectral_abscissa
-from arcsec.design.stiffness import neutral_stiffness
+from arcsec.design.stiffness import loop_family, neutral_stiffness
 from arcsec.plants.modal import benchmark_plant
+from arcsec.plants.registry import get_entry
 from arcsec.studies.ips import flex_single_axis
+from arcsec.studies.ips.payload_metrics import CARRIER, OptionModel
 
 EPS = np.finfo(float).eps
 
@@ -132,3 +137,15 @@ def test_abscissa_newton_fallback_finds_the_same_crossing(body):
     assert fallback.parameter == pytest.approx(followed.parameter, rel=1e-12)
     assert fallback.freq_rad_s == pytest.approx(followed.freq_rad_s, rel=1e-9)
     assert fallback.direction == followed.direction
+
+
+@pytest.mark.parametrize("option", ["iog", "sepb", "fp"])
+def test_loop_family_equals_the_loop_closed_around_the_scaled_model(option):
+    """``loop_family`` (the loop closed once, the connection's blocks placed directly) against
+    the loop closed around ``model.scaled(term, p)`` at several stiffness factors."""
+    om = OptionModel.load(option, 1.0, (0.2, 100.0))
+    model, loop = get_entry(option).builder(om.base), om.loop(om.base)
+    family = loop_family(model, CARRIER[option], loop, 0)
+    for p in (0.0, 0.37, 1.0, 4.0, 250.0):
+        ref = closed_loop_matrices(model.scaled(CARRIER[option], p).to_statespace(), loop)[0]
+        assert np.max(np.abs(family.matrix(p) - ref)) <= 1e-12 * np.abs(ref).max()

@@ -21,9 +21,9 @@ import scipy.optimize
 import scipy.signal
 
 from arcsec.design.gains import PIDGains
-from arcsec.design.loops import Gyro, LoopChannel, PointingLoop, Torquer, closed_loop_matrices
+from arcsec.design.loops import Gyro, LoopChannel, PointingLoop, Torquer
 from arcsec.design.routh import routh_array
-from arcsec.design.stiffness import StiffnessFamily, family_from_model
+from arcsec.design.stiffness import StiffnessFamily, loop_family
 from arcsec.plants.ips.gains import table_gains
 from arcsec.plants.ips.loops import calibrated
 from arcsec.plants.ips.two_inertia import TERM, two_inertia_model
@@ -150,10 +150,7 @@ class TwoInertiaLoop:
         StiffnessFamily
             Closed-loop state matrices (1/s) against the stiffness factor.
         """
-        loop = self.pointing_loop()
-        return family_from_model(self.model(), TERM,
-                                 lambda m: closed_loop_matrices(m.to_statespace(), loop)[0],
-                                 self.n_free)
+        return loop_family(self.model(), TERM, self.pointing_loop(), self.n_free)
 
 
 def hurwitz_matrix(coeffs: Sequence[float]) -> np.ndarray:

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from arcsec.design.constants import ARCSEC_PER_RAD
-from arcsec.design.loops import close_loop, closed_loop_matrices, free_eigenvalue_count
-from arcsec.design.stiffness import family_from_model, neutral_stiffness, sweep_and_bisect
+from arcsec.design.loops import close_loop, free_eigenvalue_count
+from arcsec.design.stiffness import loop_family, neutral_stiffness, sweep_and_bisect
 from arcsec.plants.ips.loops import CREW_INPUTS, SensorActuator, gimbal_loop, pallet_loop
 from arcsec.plants.registry import build_plant, plant_params, replacement_key
 
@@ -163,8 +163,7 @@ def setup(row: Row, sa: SensorActuator, bandwidth_hz: float | None = None,
     make = pallet_loop if row.plant == "fp" else gimbal_loop
     loop = make(params, bandwidth_hz or row.bandwidth_hz, sa, **dict(row.placement))
     n_free = free_eigenvalue_count(model.to_statespace(), loop)
-    family = family_from_model(model, row.term,
-                               lambda m: closed_loop_matrices(m.to_statespace(), loop)[0], n_free)
+    family = loop_family(model, row.term, loop, n_free)
     return Setup(row, model, loop, n_free, family, params,
                  params[f"{row.term}.f_rotational"])
 

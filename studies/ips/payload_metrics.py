@@ -38,11 +38,10 @@ from arcsec.design.disk_margin import worst_channel_disk_margin
 from arcsec.design.loops import (
     PointingLoop,
     close_loop,
-    closed_loop_matrices,
     free_eigenvalue_count,
 )
 from arcsec.design.lti import flexible_eigenvalues
-from arcsec.design.stiffness import family_from_model, neutral_stiffness
+from arcsec.design.stiffness import loop_family, neutral_stiffness
 from arcsec.plants.ips.crew import CrewMotionProfile
 from arcsec.plants.ips.loops import (
     PLACEMENT,
@@ -123,8 +122,7 @@ class PayloadChunk:
 def _neutral_hz(model: SecondOrderModel, loop: PointingLoop, n_free: int, f_hz: float,
                 search_hz: tuple[float, float], term: str) -> float:
     """Neutral-stability frequency (Hz) of interface ``term`` sampled at ``f_hz``."""
-    family = family_from_model(model, term,
-                               lambda m: closed_loop_matrices(m.to_statespace(), loop)[0], n_free)
+    family = loop_family(model, term, loop, n_free)
     lo, hi = ((f / f_hz) ** 2 for f in search_hz)
     neutral = neutral_stiffness(family, lo, hi, n_grid=NEUTRAL_GRID, complete=False)
     if math.isinf(neutral.factor):
