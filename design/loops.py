@@ -234,13 +234,19 @@ def series(*blocks: tuple) -> tuple:
     tuple of numpy.ndarray
         ``(A, B, C, D)`` of the block chain, states of the first block first.
     """
-    A, B, C, D = blocks[0]
-    for A2, B2, C2, D2 in blocks[1:]:
-        n1, n2 = A.shape[0], A2.shape[0]
-        A = np.block([[A, np.zeros((n1, n2))], [B2 @ C, A2]])
-        B = np.vstack([B, B2 @ D])
+    sizes = [blk[0].shape[0] for blk in blocks]
+    n = sum(sizes)
+    A, B = np.zeros((n, n)), np.zeros((n, blocks[0][1].shape[1]))
+    C, D = np.zeros((blocks[0][2].shape[0], 0)), np.eye(blocks[0][1].shape[1])
+    start = 0
+    for (A2, B2, C2, D2), size in zip(blocks, sizes, strict=True):
+        end = start + size
+        A[start:end, :start] = B2 @ C      # driven by the chain so far
+        A[start:end, start:end] = A2
+        B[start:end] = B2 @ D
         C = np.hstack([D2 @ C, C2])
         D = D2 @ D
+        start = end
     return A, B, C, D
 
 
