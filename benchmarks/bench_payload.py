@@ -1,13 +1,9 @@
-"""Payload-sensitivity sweeps: throughput per executor, cost against model size, the floor.
+"""Payload-sensitivity sweeps: cost of one design, of its neutral stiffness, and against size.
 
-Throughput: the study's own chunks (48 designs, 16 per IPS option, 2 per
-chunk) in one process, on the local pool with 2 workers and on a Dask
-``LocalCluster`` with 2 single-threaded worker processes (set up for
-CPU-bound tasks, :func:`timing.compute_cluster`). Pool and cluster
-are warmed first (the fork server imports the chunk module once per session,
-Dask workers on their first task); that start-up is reported separately.
-The three runs must store bit-identical chunk files. The machine's load
-average is printed with them: on a shared machine the speed-up is a lower bound.
+Design cost: the study's own chunks (48 designs, 16 per IPS option, 2 per
+chunk) in one process after a warm-up sweep, storage included. Their
+throughput on 2 pool workers and a 2-worker Dask cluster is
+``bench_parallel``'s.
 
 Model size: one design (closed loop, eigenvalues, disk margin, 30 s crew
 response, neutral stiffness; :func:`studies.payload_metrics.design_metrics`)
@@ -22,12 +18,11 @@ eigenvalue problems, and each cost as a multiple of one
 from __future__ import annotations
 
 import math
-import os
 import tempfile
 import time
 
 import numpy as np
-from timing import best_of, compute_cluster, floor_per_call
+from timing import best_of, floor_per_call
 
 from arcsec.design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
 from arcsec.plants.ips.gains import table_gains
@@ -45,47 +40,32 @@ LINK_MASS = 20.0  # kg
 LINK_SPACING = 0.1  # m
 
 
-def _timed_sweep(chunks, **executor) -> tuple[float, list[bytes]]:
-    """Wall time (s) of one sweep into a fresh store, and the stored chunk bytes."""
-    with tempfile.TemporaryDirectory() as store:
-        start = time.perf_counter()
-        paths = run_chunks(evaluate_chunk, chunks, store_dir=store, progress=False, **executor)
-        elapsed = time.perf_counter() - start
-        return elapsed, [p.read_bytes() for p in paths]
-
-
-def _throughput_rows() -> list[dict]:
+def _design_cost_row() -> dict:
+    """One design's cost in one process: the study's chunks, stored as a sweep stores them."""
     chunks = ps.sweep_chunks(THROUGHPUT)
     n = THROUGHPUT.n_per_option * 3
-    warm = chunks[:2]
-    t_serial, reference = _timed_sweep(chunks, executor="serial")
-    t_warm_local, _ = _timed_sweep(warm, executor="local", workers=2)
-    t_local, local = _timed_sweep(chunks, executor="local", workers=2)
-    with compute_cluster(2) as cluster:
-        t_warm_dask, _ = _timed_sweep(warm, executor="dask", scheduler=cluster)
-        t_dask, dask = _timed_sweep(chunks, executor="dask", scheduler=cluster)
+
+    def sweep() -> float:
+        with tempfile.TemporaryDirectory() as store:
+            start = time.perf_counter()
+            run_chunks(evaluate_chunk, chunks, store_dir=store, progress=False,
+                       executor="serial")
+            return time.perf_counter() - start
+
+    sweep()  # first-call costs (imports, caches)
+    t_serial = sweep()
     iog = OptionModel.load("iog", THROUGHPUT.iog_bandwidth_hz, (0.2, 100.0))
     p = iog.base
     A = close_loop(get_entry("iog").builder(p).to_statespace(), iog.loop(p)).A
     t_eig = floor_per_call(lambda: np.linalg.eigvals(A), t_serial / n)
-    rows = [{"benchmark": "payload design cost", "case": "one IPS design, one process",
-             "arcsec_s": t_serial / n, "baseline": "-", "baseline_s": float("nan"),
-             "accuracy": f"{t_serial / n / t_eig:.0f}x one eigvals ({t_eig * 1e3:.2f} ms)",
-             "note": f"mean over the 3 options; floor: eigvals of the {A.shape[0]}-state IOG "
-                     "closed loop; per design: closed loop, eigenvalues, 3-channel disk "
-                     "margin, 30 s crew response and the neutral stiffness",
-             "eig_ratio": t_serial / n / t_eig, "eig_s": t_eig, "target": 20}]
-    for name, t, stored, warm_s in (("local pool, 2 workers", t_local, local, t_warm_local),
-                                    ("dask LocalCluster, 2 workers", t_dask, dask, t_warm_dask)):
-        rows.append({
-            "benchmark": "payload sweep", "case": f"{n} designs, {name}", "arcsec_s": t,
-            "baseline": "one process (serial)", "baseline_s": t_serial,
-            "accuracy": f"bit-identical to serial: {stored == reference}",
-            "note": f"{n / t:.1f} designs/s vs {n / t_serial:.1f} designs/s in one process: "
-                    f"speed-up {t_serial / t:.2f}x (target >= 1.7x); warm-up run of 4 designs "
-                    f"incl. start-up {warm_s:.1f} s; load average {os.getloadavg()[0]:.1f} "
-                    f"on {os.cpu_count()} cores"})
-    return rows
+    return {"benchmark": "payload design cost", "case": "one IPS design, one process",
+            "arcsec_s": t_serial / n, "baseline": "-", "baseline_s": float("nan"),
+            "accuracy": f"{t_serial / n / t_eig:.0f}x one eigvals ({t_eig * 1e3:.2f} ms)",
+            "note": f"mean over {n} designs of the 3 options, chunk storage included; floor: "
+                    f"eigvals of the {A.shape[0]}-state IOG closed loop; per design: closed "
+                    "loop, eigenvalues, 3-channel disk margin, 30 s crew response and the "
+                    "neutral stiffness",
+            "eig_ratio": t_serial / n / t_eig, "eig_s": t_eig, "target": 20}
 
 
 def chain(n_links: int):
@@ -215,5 +195,5 @@ def _neutral_rows() -> list[dict]:
 
 
 def cases() -> list[dict]:
-    return _neutral_rows() + _throughput_rows() + _scaling_rows()
+    return _neutral_rows() + [_design_cost_row()] + _scaling_rows()
 
