@@ -47,6 +47,9 @@ MAGNITUDE_FLOOR = 1e-12
 #: Newton refinement of crossings: relative step at convergence, and the step budget.
 _NEWTON_RTOL = 1e-13
 _NEWTON_MAX = 12
+#: Relative step at which the first Newton pass, on the unrefined values (about 1e-10
+#: relative), stops at the latest: the exact pass then converges in one step from there.
+_ROUGH_RTOL = 1e-9
 #: Newton refinement of the extrema of tangency dips and of the peaks: relative step at
 #: convergence (the tolerances of the bounded searches they replace; the error is far below).
 _EXTREMUM_RTOL = 1e-12
@@ -651,7 +654,8 @@ def _refine(resp: SisoResponse, grid: np.ndarray, Lw: np.ndarray, gains):
         (fa[keep], s_lo[valley], ps_lo[brk]), (fb[keep], s_hi[valley], ps_hi[brk]),
         (kind[keep], d_kind[valley] + 2, which[brk] + 4))]
     rtol = np.repeat([_NEWTON_RTOL, _EXTREMUM_RTOL, _PEAK_RTOL], [n_cross, n_valley, brk.sum()])
-    rough = _newton_roots(_LoopFunctions(resp, gains, exact=False), *problem, rtol=rtol)
+    rough = _newton_roots(_LoopFunctions(resp, gains, exact=False), *problem,
+                          rtol=np.maximum(rtol, _ROUGH_RTOL))
     roots = _newton_roots(fun, *problem, rtol=rtol, start=rough)
     w_cross, w_valley, w_brk = np.split(roots, [n_cross, n_cross + n_valley])
     k_cross = kind[keep]
