@@ -36,6 +36,8 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.schur import reorder_schur, schur_eigenvalues
+
 
 @dataclass(frozen=True)
 class StateSpaceParts:
@@ -103,7 +105,8 @@ def flexible_schur(A: np.ndarray, n_rigid: int) -> tuple[np.ndarray, np.ndarray,
         eigenvalues are not separated from the flexible ones by the factor 100.
     """
     n = A.shape[0]
-    mags = np.sort(np.abs(np.linalg.eigvals(A)))
+    T, Z = scipy.linalg.schur(A, output="real")
+    mags = np.sort(np.abs(schur_eigenvalues(T)))
     if n_rigid:
         small, large = mags[n_rigid - 1], mags[n_rigid]
         if large < 100 * small:
@@ -112,8 +115,7 @@ def flexible_schur(A: np.ndarray, n_rigid: int) -> tuple[np.ndarray, np.ndarray,
         threshold = math.sqrt(max(small, 1e-300) * large)
     else:
         threshold = -1.0
-    T, Z, sdim = scipy.linalg.schur(A, output="real",
-                                    sort=lambda x, y: math.hypot(x, y) > threshold)
+    T, Z, sdim = reorder_schur(T, Z, np.abs(schur_eigenvalues(T)) > threshold)
     if sdim != n - n_rigid:
         raise ValueError(f"expected {n - n_rigid} flexible eigenvalues, the Schur form "
                          f"sorted {sdim}")

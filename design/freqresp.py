@@ -2,7 +2,7 @@
 
 :class:`SisoResponse` balances ``A`` (diagonal scaling only), reduces it once
 to complex Schur form ``A = Z T Z^H`` (unitary, so backward stable; from the real
-Schur form, :func:`_complex_schur`) and then
+Schur form, :func:`design.schur.complex_schur`) and then
 splits the triangular ``T`` into a block-diagonal form ``T = Y D Y^-1``
 (Bavely & Stewart, "An algorithm for computing reducing subspaces by block
 diagonalization", SIAM J. Numer. Anal. 1979): ``Y`` is unit upper triangular
@@ -37,6 +37,7 @@ import numpy as np
 import scipy.linalg
 
 from arcsec.design.lti import rigid_tolerance, siso_abcd
+from arcsec.design.schur import complex_schur
 from arcsec.design.zeros import transmission_zeros
 
 #: Largest entry (dimensionless) of a decoupling solution ``X`` that splits a group of
@@ -63,46 +64,10 @@ _ZTREXC = scipy.linalg.lapack.ztrexc
 #: A block of the block-diagonal form larger than this (rows) makes the Schur form be
 #: reordered by eigenvalue modulus (:func:`_by_modulus`) and split again.
 _LARGE_BLOCK = 8
-#: States from which the complex Schur form is computed via the real one (measured
-#: crossover: 16-20 states).
-_REAL_SCHUR_MIN = 16
 #: Reciprocal condition number (dimensionless) at or below which ``A`` counts as singular.
 _SINGULAR_RCOND = 1e-10
 # Offsets, in units of |Re(λ)|, of the grid points placed around a lightly damped root.
 _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4, 8])
-
-
-def _complex_schur(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Complex Schur form ``A = Z T Z^H`` of a real matrix from its real Schur form.
-
-    LAPACK's real Schur form (``dgees``, about 60 % of the cost of ``zgees`` on
-    the same matrix) leaves each complex pair in a standardised 2x2 block
-    ``[[a, b], [c, a]]`` with ``b c < 0``, eigenvalues ``a ± i s``, ``s =
-    sqrt(|b|) sqrt(|c|)``. The unitary ``G = [[b, i s], [i s, b]] / r``, ``r =
-    sqrt(b^2 + s^2)`` (first column the eigenvector of ``a + i s``), triangularises
-    its block; the blocks are disjoint, so all rotations are applied at once,
-    as columns of ``T`` and ``Z`` and as rows of ``T``, and the annihilated
-    subdiagonal is set to zero. Backward stable as ``zgees``, which is used below
-    :data:`_REAL_SCHUR_MIN` states (where the conversion's fixed cost dominates).
-    """
-    if A.shape[0] < _REAL_SCHUR_MIN:
-        return scipy.linalg.schur(A, output="complex")
-    T, Z = scipy.linalg.schur(A, output="real")
-    T, Z = T.astype(complex), Z.astype(complex)
-    k = np.flatnonzero(np.diagonal(T, -1))
-    if k.size:
-        b = T[k, k + 1].real
-        s = np.sqrt(np.abs(b)) * np.sqrt(np.abs(T[k + 1, k].real))
-        r = np.hypot(b, s)
-        g, h = b / r, 1j * s / r  # G = [[g, h], [h, g]], G^H = [[g, -h], [-h, g]]
-        for M in (T, Z):
-            left, right = M[:, k].copy(), M[:, k + 1].copy()
-            M[:, k], M[:, k + 1] = left * g + right * h, left * h + right * g
-        top, bottom = T[k].copy(), T[k + 1].copy()
-        T[k] = g[:, None] * top - h[:, None] * bottom
-        T[k + 1] = -h[:, None] * top + g[:, None] * bottom
-        T[k + 1, k] = 0.0
-    return T, Z
 
 
 def _block_diagonalize(T: np.ndarray):
@@ -203,7 +168,7 @@ class SisoResponse:
     def __init__(self, sys):
         A, B, C, D = siso_abcd(sys, "SisoResponse")
         _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-        T, Z = _complex_schur(A * scale[None, :] / scale[:, None])
+        T, Z = complex_schur(A * scale[None, :] / scale[:, None])
         starts, Y = _block_diagonalize(T)
         if np.diff(starts).max(initial=0) > _LARGE_BLOCK:
             T, Z, starts, Y = _by_modulus(T, Z, starts, Y)

@@ -74,6 +74,7 @@ import scipy.linalg
 
 from arcsec.design.loops import PointingLoop, _wiring  # _wiring: the loop equations' matrices
 from arcsec.design.lti import rigid_tolerance
+from arcsec.design.schur import ordered_schur
 
 STATIONARY = "stationary"
 RANDOM_WALK = "random walk"
@@ -237,7 +238,7 @@ def split_origin(A: np.ndarray) -> OriginSplit:
     n = A.shape[0]
     Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
     tol = rigid_tolerance(Ab)
-    S, Z, nf = scipy.linalg.schur(Ab, output="real", sort=lambda re, im: np.hypot(re, im) < tol)
+    S, Z, nf = ordered_schur(Ab, lambda lam: np.abs(lam) < tol)
     X = scipy.linalg.solve_sylvester(S[:nf, :nf], -S[nf:, nf:], -S[:nf, nf:])
     E, Einv = np.eye(n), np.eye(n)
     E[:nf, nf:], Einv[:nf, nf:] = X, -X

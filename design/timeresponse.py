@@ -14,14 +14,15 @@ Propagation (``method``):
 * ``"modal"``: with ``A = V diag(lam) V^-1`` the recursion decouples into one
   scalar recurrence ``z[k+1] = mu z[k] + g[k]``, ``mu = exp(lam h)``, per
   eigenvalue; only one eigenvalue of each complex-conjugate pair is kept (the
-  other is its conjugate). Where the input is nonzero, the input terms of a
-  stretch come from one matrix product and all recurrences advance together by
-  a prefix scan (:func:`_linear_scan`, ceil(log2 L) vectorised passes for L
-  steps). Where the input is zero (before, between and
-  after the pulses of a disturbance) the response is the free response
-  ``z[s+j] = exp(lam h j) z[s]``, evaluated in closed form. Outputs (and states
-  on request) are formed from ``z`` stretch by stretch. The rounding error
-  grows with the condition number of ``V``.
+  other is its conjugate). The input terms of each mode are exact functions of
+  ``lam h`` (:func:`_modal_input_terms`), so no matrix exponential is taken.
+  Where the input is nonzero, the input terms of a stretch come from one matrix
+  product and all recurrences advance together by a prefix scan
+  (:func:`_linear_scan`, ceil(log2 L) vectorised passes for L steps). Where
+  the input is zero (before, between and after the pulses of a disturbance) the
+  response is the free response ``z[s+j] = exp(lam h j) z[s]``, evaluated in
+  closed form. Outputs (and states on request) are formed from ``z`` stretch by
+  stretch. The rounding error grows with the condition number of ``V``.
 * ``"sequential"``: the recursion in the original coordinates, one
   matrix-vector product per step after the input terms of all steps are
   formed by one matrix product (for models of at most
@@ -53,6 +54,7 @@ Arrays are time-major: ``u`` is ``(N, m)``, ``y`` is ``(N, p)``, ``x`` is
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -61,6 +63,7 @@ import numpy as np
 import scipy.linalg
 
 from arcsec.design.lti import abcd
+from arcsec.design.schur import ordered_schur
 
 try:
     import control
@@ -77,6 +80,8 @@ _SHORT_RUN = 32
 #: Largest model stepped by :func:`_matrix_scan` where the input is nonzero; above it the
 #: O(n^3 log L) powers cost more than L sequential mat-vecs.
 _SCAN_MAX_STATES = 24
+#: Taylor terms of :func:`_phi_functions` for ``|z| < 1/2`` (remainder below 1e-19).
+_PHI_TERMS = 16
 #: Reciprocal condition number below which "auto" treats ``A`` as singular (free modes).
 _SINGULAR_RCOND = 1e-10
 _METHODS = ("auto", "modal", "sequential")
@@ -341,7 +346,37 @@ def _linear_scan(lam_h: np.ndarray, z0: np.ndarray, g: np.ndarray) -> np.ndarray
     return zr
 
 
-def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretisation],
+def _phi_functions(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``phi1(z) = (e^z - 1)/z`` and ``phi2(z) = (e^z - 1 - z)/z^2`` for complex ``z``.
+
+    Taylor series (:data:`_PHI_TERMS` terms, Horner) where ``|z| < 1/2``, where the
+    closed forms cancel; the closed forms elsewhere (``phi2 = (phi1 - 1)/z``, which
+    loses at most a few bits there). Both to a few rounding errors, relative.
+    """
+    small = np.abs(z) < 0.5
+    zs = np.where(small, z, 0.0)
+    phi1, phi2 = np.zeros_like(zs), np.zeros_like(zs)
+    for k in range(_PHI_TERMS - 1, -1, -1):
+        phi1 = phi1 * zs + 1.0 / math.factorial(k + 1)
+        phi2 = phi2 * zs + 1.0 / math.factorial(k + 2)
+    zb = np.where(small, 1.0, z)
+    closed1 = np.expm1(zb) / zb
+    return np.where(small, phi1, closed1), np.where(small, phi2, (closed1 - 1.0) / zb)
+
+
+def _modal_input_terms(lam: np.ndarray, h: float, wb: np.ndarray) -> np.ndarray:
+    """``[W Gamma0, W Gamma1]`` (k, 2m) of the FOH step ``h`` (s) in modal coordinates.
+
+    For ``z' = lam z + (W B) u`` with ``u`` linear over the step, ``Gamma1 =
+    h phi2(lam h) W B`` and ``Gamma0 = h (phi1 - phi2)(lam h) W B``
+    (:func:`_phi_functions`): exact per eigenvalue, without the Van Loan exponential
+    of the whole model that :func:`foh_discretise` takes.
+    """
+    phi1, phi2 = _phi_functions(lam * h)
+    return np.hstack([(h * (phi1 - phi2))[:, None] * wb, (h * phi2)[:, None] * wb])
+
+
+def _propagate_modal(basis: _ModalBasis, steps: _Steps, B: np.ndarray,
                      u: np.ndarray, x0: np.ndarray, observe: np.ndarray) -> np.ndarray:
     """``Re(observe @ z[k])`` (N, r) for the modal coordinates ``z`` of the exact FOH recursion,
     and the largest ``|z|`` each coordinate reached.
@@ -350,7 +385,8 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretis
     (:func:`_free_response`); on the others the input terms come from one
     product per stretch and the recurrences advance by :func:`_linear_scan`.
     """
-    gams = [basis.w @ np.hstack([d.gamma0, d.gamma1]) for d in discs]
+    wb = basis.w @ B
+    gams = [_modal_input_terms(basis.lam, h, wb) for h in steps.h]
     pairs = _input_pairs(u)
     forced = np.any(pairs != 0, axis=1)
     out = np.empty((u.shape[0], observe.shape[0]))
@@ -372,10 +408,10 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, discs: list[FohDiscretis
     return out, zmax
 
 
-def _modal_outputs(basis: _ModalBasis, steps: _Steps, discs, u, x0, C, return_states: bool):
+def _modal_outputs(basis: _ModalBasis, steps: _Steps, B, u, x0, C, return_states: bool):
     """Outputs, states (on request, else None) and the largest ``|z|`` per modal coordinate."""
     observe = C @ basis.v if not return_states else np.vstack([C @ basis.v, basis.v])
-    out, zmax = _propagate_modal(basis, steps, discs, u, x0, observe * basis.weight)
+    out, zmax = _propagate_modal(basis, steps, B, u, x0, observe * basis.weight)
     return out[:, :C.shape[0]], (out[:, C.shape[0]:] if return_states else None), zmax
 
 
@@ -401,11 +437,10 @@ class _FreeSplit:
         nf = self.nf
         f_discs = [foh_discretise(self.F, h) for h in steps.h]
         wf = _propagate_sequential(steps, f_discs, u, self.w0[:nf])
-        r_discs = [foh_discretise(self.R, h) for h in steps.h]
         Cf, Cr = self.F[2], self.R[2]
         if return_states:
             Cr = np.vstack([Cr, self.T[:, nf:]])
-        yr, _, zmax = _modal_outputs(self.basis, steps, r_discs, u, self.w0[nf:], Cr, False)
+        yr, _, zmax = _modal_outputs(self.basis, steps, self.R[1], u, self.w0[nf:], Cr, False)
         p = self.F[2].shape[0]
         y = wf @ Cf.T + yr[:, :p]
         x = (wf @ self.T[:, :nf].T + yr[:, p:]) if return_states else None
@@ -427,7 +462,7 @@ def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray,
 
     Ab, scale = balanced
     tol = rigid_tolerance(Ab)
-    T, Z, nf = scipy.linalg.schur(Ab, output="real", sort=lambda re, im: np.hypot(re, im) < tol)
+    T, Z, nf = ordered_schur(Ab, lambda lam: np.abs(lam) < tol)
     n = A.shape[0]
     if nf == 0 or nf == n:
         return None
@@ -626,8 +661,7 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
                     raise ValueError(f"eigenvector condition number {basis.cond:.3g} exceeds "
                                      f"{MODAL_COND_LIMIT:.0e}; use method='sequential'")
                 continue
-            discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
-            y, x, zmax = _modal_outputs(basis, steps, discs, u, x0, C, return_states)
+            y, x, zmax = _modal_outputs(basis, steps, B, u, x0, C, return_states)
             bound = modal_error_bound(basis, A, C, zmax, span, t.size - 1, balanced)
         else:
             split = _split_free(A, B, C, x0, balanced)

@@ -196,27 +196,3 @@ def test_a_reordering_that_does_not_help_leaves_a_consistent_form():
     assert np.max(np.abs(resp(w) - ref) / np.abs(ref)) <= 1e-12
     assert np.max(np.abs(resp.scan(w) - ref) / np.abs(ref)) <= 1e-10
 
-
-@pytest.mark.parametrize("n", [16, 40, 121])
-def test_complex_schur_from_the_real_one_is_a_schur_form(n):
-    """The complex Schur form built from LAPACK's real one: T upper triangular (exactly),
-    Z unitary and Z T Z^H = A to rounding, the eigenvalues those of numpy's eigvals; on a
-    flexible model (lightly damped pairs, a rigid pair, real poles) in a random basis."""
-    from arcsec.design.freqresp import _complex_schur
-
-    rng = np.random.default_rng(n)
-    w = np.geomspace(0.5, 200.0, n // 2 - 2)
-    blocks = [np.array([[0.0, 1.0], [0.0, 0.0]])]
-    blocks += [np.array([[0.0, x], [-x, -0.01 * x]]) for x in w]
-    A = scipy.linalg.block_diag(*blocks, *(-rng.uniform(1, 50, n - 2 * len(blocks))))
-    basis = rng.standard_normal((n, n))
-    A = basis @ A @ np.linalg.inv(basis)
-    T, Z = _complex_schur(A)
-    eps = np.finfo(float).eps
-    assert not np.tril(T, -1).any()
-    assert np.abs(Z.conj().T @ Z - np.eye(n)).max() < 20 * n * eps
-    assert np.abs(Z @ T @ Z.conj().T - A).max() < 20 * n * eps * np.abs(A).max()
-    ref = np.linalg.eigvals(A)
-    cost = np.abs(np.diag(T)[:, None] - ref[None, :])
-    rows, cols = scipy.optimize.linear_sum_assignment(cost)
-    assert cost[rows, cols].max() < 1e-8 * np.abs(ref).max()  # the rigid pair: sqrt(eps)

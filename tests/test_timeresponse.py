@@ -3,6 +3,7 @@
 import control
 import numpy as np
 import pytest
+import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from arcsec.design.timeresponse import (
@@ -288,3 +289,22 @@ def test_matrix_scan_equals_the_step_by_step_recurrence(length):
             ref[j] = x
         err = np.abs(_matrix_scan(phi, x0, w) - ref) / np.abs(ref).max(axis=0)
         assert err.max() < 1e-13
+
+
+def test_modal_input_terms_equal_the_van_loan_exponential_per_mode():
+    """``[W Gamma0, W Gamma1]`` from the phi functions against the Van Loan exponential of
+    each mode (complex, as :func:`foh_discretise` forms it for a real model), over |lam h|
+    from 1e-9 to 20 on both sides of the Taylor/closed-form switch at 1/2, and h = 0."""
+    from arcsec.design.timeresponse import _modal_input_terms
+
+    rng = np.random.default_rng(7)
+    lam_h = np.geomspace(1e-9, 20.0, 40) * np.exp(1j * rng.uniform(0.5, 1.5, 40) * np.pi)
+    lam_h[::5] = 1j * lam_h[::5].imag - 1e-7 * np.abs(lam_h[::5])  # lightly damped
+    wb = rng.standard_normal((40, 2)) + 1j * rng.standard_normal((40, 2))
+    for h in (0.37, 1.0):
+        ours = _modal_input_terms(lam_h / h, h, wb)
+        for i, z in enumerate(lam_h):
+            E = scipy.linalg.expm(np.array([[z, h, 0], [0, 0, 1], [0, 0, 0]], dtype=complex))
+            ref = np.concatenate([(E[0, 1] - E[0, 2]) * wb[i], E[0, 2] * wb[i]])
+            assert np.max(np.abs(ours[i] - ref)) <= 1e-14 * np.abs(ref).max()
+    assert not _modal_input_terms(lam_h, 0.0, wb).any()  # a jump: no input terms

@@ -1,0 +1,132 @@
+"""Schur forms: ordered real ones and the complex one, from LAPACK's real Schur form.
+
+LAPACK's real Schur form ``A = Z T Z^T`` (``dgees``, through
+``scipy.linalg.schur``) has 1x1 blocks for real eigenvalues and standardised
+2x2 blocks ``[[a, b], [c, a]]``, ``b c < 0``, for the pairs ``a ± i s``, ``s =
+sqrt(|b|) sqrt(|c|)``, read off by :func:`schur_eigenvalues`.
+:func:`reorder_schur` and :func:`ordered_schur` move chosen eigenvalues to
+the leading block (LAPACK ``dtrsen`` on a selection computed from those
+eigenvalues at once, where ``dgees`` asks a Python callback eigenvalue by
+eigenvalue); :func:`complex_schur` triangularises the 2x2 blocks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import scipy.linalg
+
+_TRSEN = scipy.linalg.lapack.get_lapack_funcs("trsen", dtype=np.float64)
+#: States from which the complex Schur form is computed via the real one (measured
+#: crossover: 16-20 states).
+_REAL_SCHUR_MIN = 16
+
+
+def schur_eigenvalues(T: np.ndarray) -> np.ndarray:
+    """Eigenvalues (complex, in diagonal order) of a real Schur factor ``T``.
+
+    Parameters
+    ----------
+    T : numpy.ndarray
+        Quasi-triangular factor with standardised 2x2 blocks, as LAPACK returns it.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``a + i s`` and ``a - i s`` for each 2x2 block, the diagonal entry for the others.
+    """
+    lam = np.diag(T).astype(complex)
+    k = np.flatnonzero(np.diagonal(T, -1))
+    s = np.sqrt(np.abs(T[k, k + 1])) * np.sqrt(np.abs(T[k + 1, k]))
+    lam[k] += 1j * s
+    lam[k + 1] -= 1j * s
+    return lam
+
+
+def reorder_schur(T: np.ndarray, Z: np.ndarray, select: np.ndarray):
+    """The real Schur form ``(T, Z)`` reordered with the ``select``-ed eigenvalues leading.
+
+    Parameters
+    ----------
+    T, Z : numpy.ndarray
+        Real Schur factor and vectors (``A = Z T Z^T``), as LAPACK returns them.
+    select : numpy.ndarray of bool
+        Per diagonal position (the order of :func:`schur_eigenvalues`), which lead; a
+        complex pair leads when either of its two is selected.
+
+    Returns
+    -------
+    T : numpy.ndarray
+        Quasi-triangular factor, the selected eigenvalues in its leading ``sdim`` rows.
+    Z : numpy.ndarray
+        Orthogonal Schur vectors.
+    sdim : int
+        Number of selected eigenvalues.
+
+    Raises
+    ------
+    RuntimeError
+        If LAPACK cannot swap the blocks (eigenvalues too close to reorder stably).
+    """
+    select = np.array(select, dtype=bool)
+    k = np.flatnonzero(np.diagonal(T, -1))
+    select[k] = select[k + 1] = select[k] | select[k + 1]
+    if select.all() or not select.any():
+        return T, Z, int(select.sum())
+    T, Z, _, _, sdim, _, _, info = _TRSEN(select.astype(np.int32), T, Z, job="N")
+    if info != 0:
+        raise RuntimeError(f"LAPACK trsen could not reorder the Schur form (info {info})")
+    return T, Z, int(sdim)
+
+
+def ordered_schur(A: np.ndarray, first: Callable[[np.ndarray], np.ndarray]):
+    """Real Schur form ``A = Z T Z^T`` with the eigenvalues ``first`` selects leading.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Real square matrix.
+    first : callable
+        Complex eigenvalues (array) -> booleans: which lead (:func:`reorder_schur`).
+
+    Returns
+    -------
+    T, Z, sdim
+        As :func:`reorder_schur`.
+    """
+    T, Z = scipy.linalg.schur(A, output="real")
+    return reorder_schur(T, Z, first(schur_eigenvalues(T)))
+
+
+def complex_schur(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Complex Schur form ``A = Z T Z^H`` of a real matrix from its real Schur form.
+
+    LAPACK's real Schur form (``dgees``, about 60 % of the cost of ``zgees`` on
+    the same matrix) leaves each complex pair in a standardised 2x2 block
+    ``[[a, b], [c, a]]`` with ``b c < 0``, eigenvalues ``a ± i s``, ``s =
+    sqrt(|b|) sqrt(|c|)``. The unitary ``G = [[b, i s], [i s, b]] / r``, ``r =
+    sqrt(b^2 + s^2)`` (first column the eigenvector of ``a + i s``), triangularises
+    its block; the blocks are disjoint, so all rotations are applied at once,
+    as columns of ``T`` and ``Z`` and as rows of ``T``, and the annihilated
+    subdiagonal is set to zero. Backward stable as ``zgees``, which is used below
+    :data:`_REAL_SCHUR_MIN` states (where the conversion's fixed cost dominates).
+    """
+    if A.shape[0] < _REAL_SCHUR_MIN:
+        return scipy.linalg.schur(A, output="complex")
+    T, Z = scipy.linalg.schur(A, output="real")
+    T, Z = T.astype(complex), Z.astype(complex)
+    k = np.flatnonzero(np.diagonal(T, -1))
+    if k.size:
+        b = T[k, k + 1].real
+        s = np.sqrt(np.abs(b)) * np.sqrt(np.abs(T[k + 1, k].real))
+        r = np.hypot(b, s)
+        g, h = b / r, 1j * s / r  # G = [[g, h], [h, g]], G^H = [[g, -h], [-h, g]]
+        for M in (T, Z):
+            left, right = M[:, k].copy(), M[:, k + 1].copy()
+            M[:, k], M[:, k + 1] = left * g + right * h, left * h + right * g
+        top, bottom = T[k].copy(), T[k + 1].copy()
+        T[k] = g[:, None] * top - h[:, None] * bottom
+        T[k + 1] = -h[:, None] * top + g[:, None] * bottom
+        T[k + 1, k] = 0.0
+    return T, Z

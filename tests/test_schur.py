@@ -1,0 +1,64 @@
+"""Schur forms (design.schur): eigenvalues read off the real form, reordering, complex form.
+
+References: ``numpy.linalg.eigvals``, ``scipy.linalg.schur`` with a sort callback
+(LAPACK ``dgees`` reorders with the same ``dtrsen``, so the forms must be
+bit-identical) and the defining properties of a Schur form.
+"""
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.optimize
+
+from arcsec.design.schur import complex_schur, ordered_schur, schur_eigenvalues
+
+
+def flexible(n: int, rng) -> np.ndarray:
+    """A rigid pair, lightly damped modes 0.5-200 rad/s and real poles, in a random basis."""
+    w = np.geomspace(0.5, 200.0, n // 2 - 2)
+    blocks = [np.array([[0.0, 1.0], [0.0, 0.0]])]
+    blocks += [np.array([[0.0, x], [-x, -0.01 * x]]) for x in w]
+    A = scipy.linalg.block_diag(*blocks, *(-rng.uniform(1, 50, n - 2 * len(blocks))))
+    basis = rng.standard_normal((n, n))
+    return basis @ A @ np.linalg.inv(basis)
+
+
+def matched_error(ours: np.ndarray, ref: np.ndarray) -> float:
+    cost = np.abs(ours[:, None] - ref[None, :])
+    rows, cols = scipy.optimize.linear_sum_assignment(cost)
+    return float(cost[rows, cols].max())
+
+
+@pytest.mark.parametrize("n", [7, 40])
+def test_schur_eigenvalues_are_the_eigenvalues(n):
+    A = np.random.default_rng(n).standard_normal((n, n))
+    T, _ = scipy.linalg.schur(A, output="real")
+    assert matched_error(schur_eigenvalues(T), np.linalg.eigvals(A)) < 1e-12 * n
+
+
+@pytest.mark.parametrize("n", [9, 30, 61])
+def test_ordered_schur_equals_the_sorted_lapack_form(n):
+    """Small-modulus eigenvalues first (a complex pair moves together), bit-identical to
+    ``scipy.linalg.schur(..., sort=...)``."""
+    A = flexible(n, np.random.default_rng(n))
+    limit = 3.0
+    T, Z, sdim = ordered_schur(A, lambda lam: np.abs(lam) < limit)
+    ref = scipy.linalg.schur(A, output="real", sort=lambda re, im: np.hypot(re, im) < limit)
+    assert all(np.array_equal(x, y) for x, y in zip((T, Z, sdim), ref, strict=True))
+    lam = schur_eigenvalues(T)
+    assert 0 < sdim < n
+    assert np.all(np.abs(lam[:sdim]) < limit) and np.all(np.abs(lam[sdim:]) >= limit)
+
+
+@pytest.mark.parametrize("n", [16, 40, 121])
+def test_complex_schur_from_the_real_one_is_a_schur_form(n):
+    """T upper triangular (exactly), Z unitary and Z T Z^H = A to rounding, the eigenvalues
+    those of numpy's eigvals (the rigid pair only to about sqrt(eps))."""
+    A = flexible(n, np.random.default_rng(n))
+    T, Z = complex_schur(A)
+    eps = np.finfo(float).eps
+    assert not np.tril(T, -1).any()
+    assert np.abs(Z.conj().T @ Z - np.eye(n)).max() < 20 * n * eps
+    assert np.abs(Z @ T @ Z.conj().T - A).max() < 20 * n * eps * np.abs(A).max()
+    ref = np.linalg.eigvals(A)
+    assert matched_error(np.diag(T), ref) < 1e-8 * np.abs(ref).max()
