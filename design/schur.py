@@ -111,6 +111,18 @@ def complex_schur(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     as columns of ``T`` and ``Z`` and as rows of ``T``, and the annihilated
     subdiagonal is set to zero. Backward stable as ``zgees``, which is used below
     :data:`_REAL_SCHUR_MIN` states (where the conversion's fixed cost dominates).
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Real square matrix.
+
+    Returns
+    -------
+    T : numpy.ndarray
+        Upper triangular complex Schur factor.
+    Z : numpy.ndarray
+        Unitary Schur vectors.
     """
     if A.shape[0] < _REAL_SCHUR_MIN:
         return scipy.linalg.schur(A, output="complex")
