@@ -237,7 +237,7 @@ def series(*blocks: tuple) -> tuple:
     sizes = [blk[0].shape[0] for blk in blocks]
     n = sum(sizes)
     A, B = np.zeros((n, n)), np.zeros((n, blocks[0][1].shape[1]))
-    C, D = np.zeros((blocks[0][2].shape[0], 0)), np.eye(blocks[0][1].shape[1])
+    C, D = np.zeros((blocks[0][1].shape[1], 0)), np.eye(blocks[0][1].shape[1])  # y = u
     start = 0
     for (A2, B2, C2, D2), size in zip(blocks, sizes, strict=True):
         end = start + size

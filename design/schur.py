@@ -66,7 +66,7 @@ def reorder_schur(T: np.ndarray, Z: np.ndarray, select: np.ndarray):
 
     Raises
     ------
-    RuntimeError
+    numpy.linalg.LinAlgError
         If LAPACK cannot swap the blocks (eigenvalues too close to reorder stably).
     """
     select = np.array(select, dtype=bool)
@@ -76,7 +76,8 @@ def reorder_schur(T: np.ndarray, Z: np.ndarray, select: np.ndarray):
         return T, Z, int(select.sum())
     T, Z, _, _, sdim, _, _, info = _TRSEN(select.astype(np.int32), T, Z, job="N")
     if info != 0:
-        raise RuntimeError(f"LAPACK trsen could not reorder the Schur form (info {info})")
+        raise np.linalg.LinAlgError(f"LAPACK trsen could not reorder the Schur form "
+                                    f"(info {info})")
     return T, Z, int(sdim)
 
 
@@ -94,9 +95,19 @@ def ordered_schur(A: np.ndarray, first: Callable[[np.ndarray], np.ndarray]):
     -------
     T, Z, sdim
         As :func:`reorder_schur`.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        If the blocks cannot be swapped, or rounding in the swaps moved a leading
+        eigenvalue out of the selection (as ``dgees`` reports with ``info = n + 2``).
     """
     T, Z = scipy.linalg.schur(A, output="real")
-    return reorder_schur(T, Z, first(schur_eigenvalues(T)))
+    T, Z, sdim = reorder_schur(T, Z, first(schur_eigenvalues(T)))
+    if not np.all(first(schur_eigenvalues(T)[:sdim])):
+        raise np.linalg.LinAlgError("reordering the Schur form moved a leading eigenvalue "
+                                    "out of the selection")
+    return T, Z, sdim
 
 
 def complex_schur(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

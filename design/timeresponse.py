@@ -25,9 +25,7 @@ Propagation (``method``):
   stretch. The rounding error grows with the condition number of ``V``.
 * ``"sequential"``: the recursion in the original coordinates, one
   matrix-vector product per step after the input terms of all steps are
-  formed by one matrix product (for models of at most
-  :data:`_SCAN_MAX_STATES` states the matrix prefix scan
-  :func:`_matrix_scan` instead). Always applicable (defective ``A``, e.g. rigid
+  formed by one matrix product. Always applicable (defective ``A``, e.g. rigid
   modes).
 * ``"auto"`` (default): modal when ``cond(V) <= MODAL_COND_LIMIT`` *and* the
   modal path's error bound (:func:`modal_error_bound`) is at most
@@ -43,7 +41,8 @@ Propagation (``method``):
   ``cond(V) ~ 5e5``) errs by ``eps·cond(V)^2``, 1e-5 relative, which the bound sees.
 
 Time grids need not be uniform: steps are grouped by size (equal to within the
-rounding of the time stamps), with one exponential per distinct size. A
+rounding of the time stamps), with one exponential per distinct size (none on
+the modal path). A
 repeated time is a zero-length step: the state is unchanged and the input
 switches value, which represents an input jump exactly.
 
@@ -75,11 +74,12 @@ MODAL_COND_LIMIT = 1e6
 #: Largest modal error bound, relative to the output peak, for which ``method="auto"`` keeps
 #: the modal path (else it falls back to the exact sequential or split propagation).
 MODAL_ERROR_LIMIT = 1e-10
-#: Free stretches shorter than this are stepped one mat-vec at a time (no power tables).
+#: Free stretches shorter than this are stepped like forced ones (no power tables).
 _SHORT_RUN = 32
-#: Largest model stepped by :func:`_matrix_scan` where the input is nonzero; above it the
-#: O(n^3 log L) powers cost more than L sequential mat-vecs.
-_SCAN_MAX_STATES = 24
+#: Largest ``max Re(lam h) * L`` of a stretch that :func:`_linear_scan` scans; above it its
+#: weights (up to ``exp(lam h L)``) could overflow, and inf times an unexcited (zero)
+#: coordinate is NaN, so such a stretch is stepped.
+_SCAN_GROWTH = 600.0
 #: Taylor terms of :func:`_phi_functions` for ``|z| < 1/2`` (remainder below 1e-19).
 _PHI_TERMS = 16
 #: Reciprocal condition number below which "auto" treats ``A`` as singular (free modes).
@@ -335,9 +335,15 @@ def _linear_scan(lam_h: np.ndarray, z0: np.ndarray, g: np.ndarray) -> np.ndarray
     pass with shift s each column holds the sum of its last 2s input terms, each
     weighted by ``exp(lam_h d)`` for its distance d, so ceil(log2 L) vectorised
     passes replace L sequential steps; the weights come from ``exp`` directly,
-    not from repeated products.
+    not from repeated products. A stretch over which a mode grows by more than
+    ``exp(_SCAN_GROWTH)`` is stepped instead.
     """
     zr = g.copy()
+    if lam_h.real.max(initial=0.0) * zr.shape[1] > _SCAN_GROWTH:  # a fast-growing mode
+        mu, z = np.exp(lam_h), z0
+        for j in range(zr.shape[1]):
+            z = zr[:, j] = mu * z + g[:, j]
+        return zr
     zr[:, 0] += np.exp(lam_h) * z0
     shift = 1
     while shift < zr.shape[1]:
@@ -436,7 +442,7 @@ class _FreeSplit:
         """Outputs, states (or None) and the rest block's :func:`modal_error_bound`."""
         nf = self.nf
         f_discs = [foh_discretise(self.F, h) for h in steps.h]
-        wf = _propagate_sequential(steps, f_discs, u, self.w0[:nf])
+        wf = _propagate_sequential(steps, f_discs, u, self.w0[:nf], scan=True)
         Cf, Cr = self.F[2], self.R[2]
         if return_states:
             Cr = np.vstack([Cr, self.T[:, nf:]])
@@ -506,11 +512,16 @@ def _matrix_powers_times(phi: np.ndarray, x: np.ndarray, length: int) -> np.ndar
 
 
 def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.ndarray,
-                          x0: np.ndarray) -> np.ndarray:
+                          x0: np.ndarray, scan: bool = False) -> np.ndarray:
     """States (N, n) by the FOH recursion in the original coordinates.
 
-    Steps with input are taken one mat-vec at a time; stretches with zero input
-    are free responses ``x[s+j] = phi^j x[s]`` (:func:`_matrix_powers_times`).
+    Steps with input are taken one mat-vec at a time, or with ``scan`` by the
+    matrix prefix scan :func:`_matrix_scan` (for the free block of a split:
+    eigenvalues at the origin in orthonormal Schur coordinates, where its
+    repeated squaring is as accurate as the steps; on an ill-conditioned ``phi``
+    it is not, so the general sequential path steps); stretches with zero input
+    of more than :data:`_SHORT_RUN` steps are free responses ``x[s+j] = phi^j
+    x[s]`` (:func:`_matrix_powers_times`).
     """
     pairs = _input_pairs(u)
     forced = np.any(pairs != 0, axis=1)
@@ -523,7 +534,7 @@ def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.n
             x[start + 1:end + 1] = _matrix_powers_times(d.phi, x[start], end - start)
             continue
         w = pairs[start:end] @ np.hstack([d.gamma0, d.gamma1]).T
-        if x0.size <= _SCAN_MAX_STATES:
+        if scan:
             x[start + 1:end + 1] = _matrix_scan(d.phi, x[start], w)
             continue
         for j in range(end - start):
@@ -542,7 +553,9 @@ def _matrix_scan(phi: np.ndarray, x0: np.ndarray, w: np.ndarray) -> np.ndarray:
     power, shift = phi, 1
     while shift < xs.shape[0]:
         xs[shift:] += xs[:-shift] @ power.T
-        power, shift = power @ power, 2 * shift
+        shift *= 2
+        if shift < xs.shape[0]:
+            power = power @ power
     return xs
 
 

@@ -195,4 +195,3 @@ def test_a_reordering_that_does_not_help_leaves_a_consistent_form():
     ref = np.array([lu_response(mats, x) for x in w])
     assert np.max(np.abs(resp(w) - ref) / np.abs(ref)) <= 1e-12
     assert np.max(np.abs(resp.scan(w) - ref) / np.abs(ref)) <= 1e-10
-

@@ -22,6 +22,7 @@ from arcsec.design.loops import (
     lead_lag,
     loop_transfer,
     notch,
+    series,
 )
 from arcsec.plants.ips.gains import gains_for_bandwidth, table_gains
 from arcsec.plants.ips.loops import calibrated, gimbal_loop
@@ -162,3 +163,17 @@ def test_complementary_sensitivity_is_l_over_1_plus_l_per_channel():
             li = (Lc @ np.linalg.solve(1j * x * np.eye(La.shape[0]) - La, Lb) + Ld)[0, 0]
             ti = C[i] @ np.linalg.solve(1j * x * np.eye(A.shape[0]) - A, B[:, i])
             assert ti == pytest.approx(li / (1 + li), rel=1e-8, abs=1e-12)
+
+
+def test_series_equals_python_control_also_for_a_two_input_first_block():
+    """``series`` against ``control.series`` (both: first block at the input) on
+    a chain whose first block maps 2 inputs to 1 output, then two SISO blocks."""
+    rng = np.random.default_rng(5)
+    blocks = [(rng.standard_normal((3, 3)), rng.standard_normal((3, 2)),
+               rng.standard_normal((1, 3)), rng.standard_normal((1, 2)))]
+    blocks += [(rng.standard_normal((k, k)), rng.standard_normal((k, 1)),
+                rng.standard_normal((1, k)), rng.standard_normal((1, 1))) for k in (2, 1)]
+    ours = control.ss(*series(*blocks))
+    ref = control.series(*[control.ss(*b) for b in blocks])
+    w = np.geomspace(0.1, 100.0, 7)
+    assert np.allclose(ours(1j * w), ref(1j * w), rtol=1e-12)

@@ -10,7 +10,7 @@ import pytest
 import scipy.linalg
 import scipy.optimize
 
-from arcsec.design.schur import complex_schur, ordered_schur, schur_eigenvalues
+from arcsec.design.schur import complex_schur, ordered_schur, reorder_schur, schur_eigenvalues
 
 
 def flexible(n: int, rng) -> np.ndarray:
@@ -62,3 +62,11 @@ def test_complex_schur_from_the_real_one_is_a_schur_form(n):
     assert np.abs(Z @ T @ Z.conj().T - A).max() < 20 * n * eps * np.abs(A).max()
     ref = np.linalg.eigvals(A)
     assert matched_error(np.diag(T), ref) < 1e-8 * np.abs(ref).max()
+
+
+def test_reorder_schur_with_nothing_or_everything_selected_keeps_the_form():
+    A = flexible(12, np.random.default_rng(3))
+    T, Z = scipy.linalg.schur(A, output="real")
+    for select, sdim in ((np.zeros(12, bool), 0), (np.ones(12, bool), 12)):
+        T2, Z2, got = reorder_schur(T, Z, select)
+        assert got == sdim and np.array_equal(T2, T) and np.array_equal(Z2, Z)

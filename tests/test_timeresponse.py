@@ -308,3 +308,15 @@ def test_modal_input_terms_equal_the_van_loan_exponential_per_mode():
             ref = np.concatenate([(E[0, 1] - E[0, 2]) * wb[i], E[0, 2] * wb[i]])
             assert np.max(np.abs(ours[i] - ref)) <= 1e-14 * np.abs(ref).max()
     assert not _modal_input_terms(lam_h, 0.0, wb).any()  # a jump: no input terms
+
+
+@pytest.mark.parametrize("method", ["auto", "modal", "sequential"])
+def test_a_fast_unstable_mode_that_is_not_excited_stays_zero(method):
+    """exp(300 t) over 20 s overflows; its coordinate is never excited, so the response is
+    the stable mode's 1 - exp(-t), finite (the scans' weights must not turn 0 into NaN)."""
+    A, B, C, D = np.diag([-1.0, 300.0]), np.array([[1.0], [0.0]]), np.array([[1.0, 0.0]]), \
+        np.zeros((1, 1))
+    t = np.arange(4001) * 5e-3
+    r = simulate_foh((A, B, C, D), t, np.ones(t.size), method=method)
+    assert np.all(np.isfinite(r.y))
+    assert np.max(np.abs(r.y[:, 0] - (1 - np.exp(-t)))) < 1e-13
