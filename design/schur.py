@@ -66,8 +66,9 @@ def reorder_schur(T: np.ndarray, Z: np.ndarray, select: np.ndarray):
 
     Raises
     ------
-    numpy.linalg.LinAlgError
-        If LAPACK cannot swap the blocks (eigenvalues too close to reorder stably).
+    LinAlgError
+        (numpy.linalg) If LAPACK cannot swap the blocks (eigenvalues too close to reorder
+        stably).
     """
     select = np.array(select, dtype=bool)
     k = np.flatnonzero(np.diagonal(T, -1))
@@ -98,8 +99,8 @@ def ordered_schur(A: np.ndarray, first: Callable[[np.ndarray], np.ndarray]):
 
     Raises
     ------
-    numpy.linalg.LinAlgError
-        If the blocks cannot be swapped, or rounding in the swaps moved a leading
+    LinAlgError
+        (numpy.linalg) If the blocks cannot be swapped, or rounding in the swaps moved a leading
         eigenvalue out of the selection (as ``dgees`` reports with ``info = n + 2``).
     """
     T, Z = scipy.linalg.schur(A, output="real")
