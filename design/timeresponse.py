@@ -490,30 +490,69 @@ def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray,
                       basis, w0)
 
 
-def _matrix_powers_times(phi: np.ndarray, x: np.ndarray, length: int) -> np.ndarray:
-    """``phi^j x`` for ``j = 1..length`` as (length, n), with about 2 sqrt(length) products.
+def _power(phi: np.ndarray, b: int) -> np.ndarray:
+    """``phi^b`` as ``(phi^c)^d phi^e`` with ``b = c d + e``, ``c ~ sqrt(b)``: about 2 sqrt(b)
+    products. (Repeated squaring, log2 b products, doubled the error of b plain products
+    on a 70-state model in a random basis, where the transients of the powers are large;
+    this is within 25 % of them.)"""
+    c = max(1, math.isqrt(b))
+    d, e = divmod(b, c)
+    base = phi
+    for _ in range(c - 1):
+        base = phi @ base
+    power = base
+    for _ in range(d - 1):
+        power = base @ power
+    for _ in range(e):
+        power = phi @ power
+    return power
+
+
+def _matrix_powers_times(phi: np.ndarray, x: np.ndarray, length: int,
+                         observe: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``phi^j x`` for ``j = 1..length`` as (length, n), with about 2 sqrt(length) products,
+    or with ``observe`` (r, n) only ``observe phi^j x`` as (length, r); and ``phi^length x``.
 
     ``phi^(q b + i) = (phi^b)^q phi^i`` with ``b ~ sqrt(length)``: two short power
-    tables and one batched product replace ``length`` sequential mat-vecs.
+    tables and one batched product replace ``length`` sequential mat-vecs. With
+    ``observe`` the short table holds ``observe phi^i`` (r rows each, not n), so
+    the batched product costs ``r/n`` of the states', and ``phi^b`` comes from
+    :func:`_power` (about 2 sqrt(b) products, not b).
     """
+    n = x.size
     b = int(np.ceil(np.sqrt(length + 1)))
-    low = np.empty((b, *phi.shape))
-    low[0] = np.eye(phi.shape[0])
-    for i in range(1, b):
-        low[i] = phi @ low[i - 1]
-    step = phi @ low[b - 1]
-    high = np.empty((b, x.size))
+    if observe is None:
+        low = np.empty((b, n, n))
+        low[0] = np.eye(n)
+        for i in range(1, b):
+            low[i] = phi @ low[i - 1]
+        step = phi @ low[b - 1]
+    else:
+        low = np.empty((b, *observe.shape))
+        low[0] = observe
+        for i in range(1, b):
+            low[i] = low[i - 1] @ phi
+        step = _power(phi, b)
+    high = np.empty((b, n))
     high[0] = x
     for q in range(1, b):
         high[q] = step @ high[q - 1]
-    n = x.size
-    table = (low.reshape(b * n, n) @ high.T).reshape(b, n, b).transpose(2, 0, 1).reshape(b * b, n)
-    return table[1:length + 1]
+    r = low.shape[1]
+    table = (low.reshape(b * r, n) @ high.T).reshape(b, r, b).transpose(2, 0, 1).reshape(b * b, r)
+    if observe is None:
+        return table[1:length + 1], table[length]
+    q, i = divmod(length, b)
+    last = high[q]
+    for _ in range(i):
+        last = phi @ last
+    return table[1:length + 1], last
 
 
 def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.ndarray,
-                          x0: np.ndarray, scan: bool = False) -> np.ndarray:
-    """States (N, n) by the FOH recursion in the original coordinates.
+                          x0: np.ndarray, scan: bool = False,
+                          observe: np.ndarray | None = None) -> np.ndarray:
+    """States (N, n) by the FOH recursion in the original coordinates, or with ``observe``
+    (r, n) only ``observe @ x`` (N, r).
 
     Steps with input are taken one mat-vec at a time, or with ``scan`` by the
     matrix prefix scan :func:`_matrix_scan` (for the free block of a split:
@@ -521,25 +560,30 @@ def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.n
     repeated squaring is as accurate as the steps; on an ill-conditioned ``phi``
     it is not, so the general sequential path steps); stretches with zero input
     of more than :data:`_SHORT_RUN` steps are free responses ``x[s+j] = phi^j
-    x[s]`` (:func:`_matrix_powers_times`).
+    x[s]`` (:func:`_matrix_powers_times`, which with ``observe`` forms only the
+    observed part there).
     """
     pairs = _input_pairs(u)
     forced = np.any(pairs != 0, axis=1)
-    x = np.empty((u.shape[0], x0.size))
-    x[0] = x0
+    out = np.empty((u.shape[0], x0.size if observe is None else observe.shape[0]))
+    out[0] = x0 if observe is None else observe @ x0
+    x = x0
     for start, end, label in _runs(2 * steps.group + forced):
         grp, is_forced = divmod(label, 2)
         d = discs[grp]
         if not is_forced and end - start > _SHORT_RUN:
-            x[start + 1:end + 1] = _matrix_powers_times(d.phi, x[start], end - start)
+            out[start + 1:end + 1], x = _matrix_powers_times(d.phi, x, end - start, observe)
             continue
         w = pairs[start:end] @ np.hstack([d.gamma0, d.gamma1]).T
         if scan:
-            x[start + 1:end + 1] = _matrix_scan(d.phi, x[start], w)
-            continue
-        for j in range(end - start):
-            x[start + j + 1] = d.phi @ x[start + j] + w[j]
-    return x
+            states = _matrix_scan(d.phi, x, w)
+        else:
+            states = np.empty((end - start, x.size))
+            for j in range(end - start):
+                x = states[j] = d.phi @ x + w[j]
+        out[start + 1:end + 1] = states if observe is None else states @ observe.T
+        x = states[-1]
+    return out
 
 
 def _matrix_scan(phi: np.ndarray, x0: np.ndarray, w: np.ndarray) -> np.ndarray:
@@ -687,9 +731,11 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
         y = None
     if y is None:
         discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
-        x = _propagate_sequential(steps, discs, u, x0)
-        y = x @ C.T
-        x = x if return_states else None
+        if return_states:
+            x = _propagate_sequential(steps, discs, u, x0)
+            y = x @ C.T
+        else:
+            x, y = None, _propagate_sequential(steps, discs, u, x0, observe=C)
         label, bound = "sequential", float("nan")
     inputs, outputs, states = _labels(sys, n, m, C.shape[0])
     return TimeResponse(t=t, y=y + u @ D.T, x=x, u=u, output_names=outputs, input_names=inputs,

@@ -320,3 +320,23 @@ def test_a_fast_unstable_mode_that_is_not_excited_stays_zero(method):
     r = simulate_foh((A, B, C, D), t, np.ones(t.size), method=method)
     assert np.all(np.isfinite(r.y))
     assert np.max(np.abs(r.y[:, 0] - (1 - np.exp(-t)))) < 1e-13
+
+
+@pytest.mark.parametrize("return_states", [False, True])
+def test_sequential_path_equals_an_extended_precision_recurrence(return_states):
+    """The sequential path (power tables on the free stretch; outputs only, or the states)
+    against the FOH recursion stepped in long double with the same step matrices, on
+    lightly damped modes in a dense random basis (large transients of the powers)."""
+    A, B, C, D = flexible(np.random.default_rng(11), n_modes=20)
+    t = np.arange(6001) * 2e-3
+    u = np.zeros((t.size, 3))
+    on = (t > 1.0) & (t < 2.2)
+    u[on, 1] = 50 * np.sin(3 * t[on])
+    y = simulate_foh((A, B, C, D), t, u, method="sequential", return_states=return_states).y
+    d = foh_discretise((A, B, C, D), 2e-3)
+    phi, g0, g1 = (m.astype(np.longdouble) for m in (d.phi, d.gamma0, d.gamma1))
+    x, ref = np.zeros(A.shape[0], dtype=np.longdouble), np.zeros((t.size, 2))
+    for k in range(t.size - 1):
+        x = phi @ x + g0 @ u[k] + g1 @ u[k + 1]
+        ref[k + 1] = C @ x
+    assert peak_error(y, ref) < 3e-11  # 1.3e-11 (states) and 1.8e-11 (outputs only)
