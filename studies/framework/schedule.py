@@ -89,19 +89,19 @@ def _as_stored(outcome: StudyOutcome) -> StudyOutcome:
     return outcome
 
 
-#: Seconds each study took in one process on the 2-core reference machine (stop 19;
+#: Seconds each study took in one process on the 2-core reference machine (stop 20;
 #: payload-sensitivity: wall time on its own 2-worker pool): the order of a run on a
 #: machine that has not run the study yet, nothing else. A study's own last time here
 #: (:func:`studies.framework.cache.last_seconds`) replaces it.
 TYPICAL_SECONDS = {
-    "plant-checks": 0.5, "gain-functions": 0.0, "crew-spectrum": 0.4, "calibration": 3.3,
-    "iog-look-angle": 4.5, "iog-suspension": 1.0, "iog-moment-arm": 1.3,
-    "iog-two-body-stability": 0.7, "iog-six-body-90": 0.0, "sepb-cm-offset": 2.3,
-    "fp-pointing": 2.6, "flex-single-axis": 1.5, "flex-table-4-1": 4.5,
-    "flex-codesign": 15.1, "iog-slewing": 26.2, "leveling-mechanism": 9.5,
-    "spinup-errors": 5.0, "payload-sensitivity": 29.1, "sensor-noise": 4.9,
-    "sampling-quantisation": 13.5, "friction-wire": 11.4, "pointing-budget": 12.1,
-    "calibration-validation": 22.3, "ocr-readings": 2.0, "sizing": 29.6, "ips-trade": 0.1}
+    "plant-checks": 0.4, "gain-functions": 0.0, "crew-spectrum": 0.4, "calibration": 2.2,
+    "iog-look-angle": 2.7, "iog-suspension": 0.7, "iog-moment-arm": 1.0,
+    "iog-two-body-stability": 0.4, "iog-six-body-90": 0.0, "sepb-cm-offset": 1.9,
+    "fp-pointing": 1.5, "flex-single-axis": 1.2, "flex-table-4-1": 3.5, "flex-codesign": 8.8,
+    "iog-slewing": 21.7, "leveling-mechanism": 7.2, "spinup-errors": 3.2,
+    "payload-sensitivity": 18.6, "sensor-noise": 3.5, "sampling-quantisation": 9.8,
+    "friction-wire": 7.8, "pointing-budget": 8.8, "calibration-validation": 12.3,
+    "ocr-readings": 1.3, "sizing": 18.5, "ips-trade": 0.0}
 
 
 def _priority(names: Sequence[str]) -> dict[str, tuple]:
