@@ -106,7 +106,8 @@ def flexible_schur(A: np.ndarray, n_rigid: int) -> tuple[np.ndarray, np.ndarray,
     """
     n = A.shape[0]
     T, Z = scipy.linalg.schur(A, output="real")
-    mags = np.sort(np.abs(schur_eigenvalues(T)))
+    moduli = np.abs(schur_eigenvalues(T))
+    mags = np.sort(moduli)
     if n_rigid:
         small, large = mags[n_rigid - 1], mags[n_rigid]
         if large < 100 * small:
@@ -115,7 +116,7 @@ def flexible_schur(A: np.ndarray, n_rigid: int) -> tuple[np.ndarray, np.ndarray,
         threshold = math.sqrt(max(small, 1e-300) * large)
     else:
         threshold = -1.0
-    T, Z, sdim = reorder_schur(T, Z, np.abs(schur_eigenvalues(T)) > threshold)
+    T, Z, sdim = reorder_schur(T, Z, moduli > threshold)
     if sdim != n - n_rigid:
         raise ValueError(f"expected {n - n_rigid} flexible eigenvalues, the Schur form "
                          f"sorted {sdim}")

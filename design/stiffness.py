@@ -45,6 +45,7 @@ import scipy.linalg
 
 from arcsec.design.certificates import balancing_scale, flexible_schur
 from arcsec.design.locus import AxisCrossing, _sign_changes
+from arcsec.design.loops import closed_loop_matrices
 from arcsec.design.lti import flexible_eigenvalues, spectral_abscissa
 
 #: Relative residual above which a subspace is not treated as invariant.
@@ -213,12 +214,12 @@ class CallableFamily:
 def loop_family(model, term: str, loop, n_rigid: int) -> StiffnessFamily:
     """Stiffness family of connection ``term`` of a second-order model with ``loop`` closed.
 
-    The closed loop (:func:`design.loops.closed_loop_matrices`: plant states
-    ``[q, q']`` first, then the controller's) depends on the connection only
-    through the plant's lower blocks ``-M^-1 K`` and ``-M^-1 D``, so ``A0`` is the
-    loop closed once with the connection removed and ``A1``, ``A_half`` are
-    ``-M^-1 K_term`` and ``-M^-1 D_term`` in those blocks, exactly (no
-    differences of closed loops).
+    The closed loop (:func:`design.loops.closed_loop_matrices`, plant states
+    first) depends on the connection only through the plant's state matrix, so
+    ``A0`` is the loop closed once with the connection removed and ``A1``,
+    ``A_half`` are the connection's stiffness and damping parts of that matrix
+    (:meth:`plants.second_order.SecondOrderModel.connection_matrices`) in the
+    plant block, exactly (no differences of closed loops).
 
     Parameters
     ----------
@@ -241,15 +242,11 @@ def loop_family(model, term: str, loop, n_rigid: int) -> StiffnessFamily:
     KeyError
         If the model has no connection ``term``.
     """
-    from arcsec.design.loops import closed_loop_matrices
-
+    A_K, A_D = model.connection_matrices(term)
     A0 = closed_loop_matrices(model.scaled(term, 0.0, 0.0).to_statespace(), loop)[0]
-    n = len(model.coords)
-    M_inv = np.linalg.inv(model.M)
     A1, A_half = np.zeros_like(A0), np.zeros_like(A0)
-    A1[n:2 * n, :n] = -M_inv @ model.K_terms[term]
-    if term in model.D_terms:
-        A_half[n:2 * n, n:2 * n] = -M_inv @ model.D_terms[term]
+    n = A_K.shape[0]
+    A1[:n, :n], A_half[:n, :n] = A_K, A_D
     return StiffnessFamily(A0, A1, A_half, n_rigid)
 
 

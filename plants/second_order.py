@@ -140,6 +140,39 @@ class SecondOrderModel:
                        np.hstack([np.zeros_like(self.Cv), self.Cv])])
         return A, B, C
 
+    def connection_matrices(self, term: str) -> tuple[np.ndarray, np.ndarray]:
+        """State-matrix parts of connection ``term``, in the layout of :meth:`state_matrices`.
+
+        ``A`` of the model with that connection's stiffness scaled by ``k`` and its
+        damping by ``d`` is ``A`` without it plus ``k A_K + d A_D``.
+
+        Parameters
+        ----------
+        term : str
+            Connection name, a key of ``K_terms``.
+
+        Returns
+        -------
+        A_K, A_D : numpy.ndarray
+            ``-M^-1 K_term`` in the lower left and ``-M^-1 D_term`` (zero without
+            damping) in the lower right block of a 2n x 2n matrix (1/s^2 and 1/s per unit
+            factor).
+
+        Raises
+        ------
+        KeyError
+            If there is no connection ``term``.
+        """
+        if term not in self.K_terms:
+            raise KeyError(f"no connection '{term}' in {self.name}; have {sorted(self.K_terms)}")
+        n = len(self.coords)
+        Minv = np.linalg.inv(self.M)
+        A_K, A_D = np.zeros((2 * n, 2 * n)), np.zeros((2 * n, 2 * n))
+        A_K[n:, :n] = -Minv @ self.K_terms[term]
+        if term in self.D_terms:
+            A_D[n:, n:] = -Minv @ self.D_terms[term]
+        return A_K, A_D
+
     def to_statespace(self) -> control.StateSpace:
         """The model as a ``control.StateSpace`` with named states, inputs and outputs.
 
