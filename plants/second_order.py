@@ -92,6 +92,11 @@ class SecondOrderModel:
         """State names of the first-order form: the coordinates, then ``<coord>_dot``."""
         return self.coords + tuple(f"{c}_dot" for c in self.coords)
 
+    def _check_connection(self, term: str) -> None:
+        """Raise KeyError, naming the connections there are, if ``term`` is not one."""
+        if term not in self.K_terms:
+            raise KeyError(f"no connection '{term}' in {self.name}; have {sorted(self.K_terms)}")
+
     def scaled(self, term: str, factor: float, damping_factor: float | None = None):
         """Return a copy with connection ``term`` stiffness scaled by ``factor``.
 
@@ -115,8 +120,7 @@ class SecondOrderModel:
         KeyError
             If there is no connection ``term``.
         """
-        if term not in self.K_terms:
-            raise KeyError(f"no connection '{term}' in {self.name}; have {sorted(self.K_terms)}")
+        self._check_connection(term)
         dfac = np.sqrt(factor) if damping_factor is None else damping_factor
         K_terms = {**self.K_terms, term: self.K_terms[term] * factor}
         D_terms = dict(self.D_terms)
@@ -163,8 +167,7 @@ class SecondOrderModel:
         KeyError
             If there is no connection ``term``.
         """
-        if term not in self.K_terms:
-            raise KeyError(f"no connection '{term}' in {self.name}; have {sorted(self.K_terms)}")
+        self._check_connection(term)
         n = len(self.coords)
         Minv = np.linalg.inv(self.M)
         A_K, A_D = np.zeros((2 * n, 2 * n)), np.zeros((2 * n, 2 * n))
