@@ -17,6 +17,8 @@ from collections.abc import Callable
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.lapack import trevc
+
 _TRSEN = scipy.linalg.lapack.get_lapack_funcs("trsen", dtype=np.float64)
 #: States from which the complex Schur form is computed via the real one (measured
 #: crossover: 16-20 states).
@@ -42,6 +44,46 @@ def schur_eigenvalues(T: np.ndarray) -> np.ndarray:
     lam[k] += 1j * s
     lam[k + 1] -= 1j * s
     return lam
+
+
+def schur_eigenvectors(T: np.ndarray):
+    """Eigenvalues and eigenvectors of a real Schur factor, one per real eigenvalue or pair.
+
+    From the factor itself (LAPACK ``dtrevc``, :func:`design.lapack.trevc`), where
+    ``numpy.linalg.eig`` would reduce the quasi-triangular ``T`` to Hessenberg and
+    Schur form again; the rows of the inverse are the left vectors, scaled.
+
+    Parameters
+    ----------
+    T : numpy.ndarray
+        Quasi-triangular factor with standardised 2x2 blocks, as LAPACK returns it.
+
+    Returns
+    -------
+    lam : numpy.ndarray of complex
+        The real eigenvalues and, of each conjugate pair, the one with positive imaginary
+        part, in diagonal order (k of them).
+    V : numpy.ndarray of complex
+        Shape (n, k): right eigenvectors ``T v = λ v`` of unit 2-norm.
+    W : numpy.ndarray of complex
+        Shape (k, n): left eigenvectors ``w T = λ w`` scaled to ``w_i v_i = 1``, the rows
+        of ``V^-1`` (of the full basis, the conjugates included) that ``lam`` keeps; not
+        finite when ``T`` is defective.
+    """
+    n = T.shape[0]
+    VL, VR = trevc(T)
+    pairs = np.flatnonzero(np.diagonal(T, -1))  # first rows of the 2x2 blocks
+    keep = np.ones(n, dtype=bool)
+    keep[pairs + 1] = False
+    kept = np.flatnonzero(keep)
+    at = np.searchsorted(kept, pairs)
+    V, W = np.zeros((n, kept.size), dtype=complex), np.zeros((kept.size, n), dtype=complex)
+    V.real[:], V.imag[:, at] = VR[:, kept], VR[:, pairs + 1]
+    W.real[:], W.imag[at] = VL[:, kept].T, -VL[:, pairs + 1].T  # y^H, row by row
+    V /= np.linalg.norm(V, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        W /= np.einsum("ij,ji->i", W, V)[:, None]
+    return schur_eigenvalues(T)[kept], V, W
 
 
 def reorder_schur(T: np.ndarray, Z: np.ndarray, select: np.ndarray):

@@ -52,7 +52,6 @@ Arrays are time-major: ``u`` is ``(N, m)``, ``y`` is ``(N, p)``, ``x`` is
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -62,7 +61,7 @@ import numpy as np
 import scipy.linalg
 
 from arcsec.design.lti import abcd
-from arcsec.design.schur import ordered_schur
+from arcsec.design.schur import ordered_schur, schur_eigenvectors
 
 try:
     import control
@@ -76,12 +75,19 @@ MODAL_COND_LIMIT = 1e6
 MODAL_ERROR_LIMIT = 1e-10
 #: Free stretches shorter than this are stepped like forced ones (no power tables).
 _SHORT_RUN = 32
+#: Forced stretches shorter than this are stepped, not scanned (the scan's fixed cost).
+_SHORT_SCAN = 8
+#: Distinct step sizes looked for one by one before sorting all steps (np.unique).
+_FEW_SIZES = 8
 #: Largest ``max Re(lam h) * L`` of a stretch that :func:`_linear_scan` scans; above it its
 #: weights (up to ``exp(lam h L)``) could overflow, and inf times an unexcited (zero)
 #: coordinate is NaN, so such a stretch is stepped.
 _SCAN_GROWTH = 600.0
 #: Taylor terms of :func:`_phi_functions` for ``|z| < 1/2`` (remainder below 1e-19).
 _PHI_TERMS = 16
+#: Their coefficients: ``1/(k+1)!`` (phi1) and ``1/(k+2)!`` (phi2) for ``k = 0..15``.
+_PHI_COEFFICIENTS = np.array([[1.0 / math.factorial(k + d) for k in range(_PHI_TERMS)]
+                              for d in (1, 2)])
 #: Reciprocal condition number below which "auto" treats ``A`` as singular (free modes).
 _SINGULAR_RCOND = 1e-10
 _METHODS = ("auto", "modal", "sequential")
@@ -201,15 +207,50 @@ def _group_steps(t: np.ndarray) -> _Steps:
     """Group ``diff(t)`` into sizes equal to within the rounding of the time stamps."""
     h = np.diff(t)
     quantum = 64 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(t))))
-    keys, group = np.unique(np.round(h / quantum), return_inverse=True)
+    rounded = np.round(h / quantum)
+    keys, todo = [], np.ones(h.size, dtype=bool)
+    while todo.any() and len(keys) < _FEW_SIZES:  # a sample grid has few step sizes
+        keys.append(rounded[np.argmax(todo)])
+        todo &= rounded != keys[-1]
+    if todo.any():
+        keys, group = np.unique(rounded, return_inverse=True)
+    else:
+        keys = np.sort(keys)
+        group = np.searchsorted(keys, rounded)
     sizes = np.bincount(group, weights=h) / np.bincount(group)
     sizes[keys == 0] = 0.0
     return _Steps(h=sizes, group=group.ravel())
 
 
-def _input_pairs(u: np.ndarray) -> np.ndarray:
-    """``[u[k], u[k+1]]`` for every step k, shape (N-1, 2m): multiplies ``[Gamma0, Gamma1]``."""
-    return np.hstack([u[:-1], u[1:]])
+@dataclass(frozen=True, eq=False)
+class _Drive:
+    """One simulation's input, step by step, as every propagation reads it.
+
+    ``h`` are the distinct step sizes (s, :class:`_Steps`); ``pairs`` the inputs
+    ``[u[k], u[k+1]]`` of every step k, shape (N-1, 2m), which multiply ``[Gamma0,
+    Gamma1]``; ``runs`` the maximal stretches ``(first, end, size index, forced)``
+    of steps of one size that all have input (``forced``) or none.
+    """
+
+    h: np.ndarray
+    pairs: np.ndarray
+    runs: list[tuple[int, int, int, bool]]
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples N (one more than the steps)."""
+        return self.pairs.shape[0] + 1
+
+
+def _drive(steps: _Steps, u: np.ndarray) -> _Drive:
+    """The :class:`_Drive` of the inputs ``u`` (N, m) on the steps ``steps``."""
+    nonzero = np.zeros(u.shape[0], dtype=bool)
+    for column in u.T:  # column by column: numpy's any(axis=1) is slow on few columns
+        nonzero |= column != 0
+    forced = nonzero[:-1] | nonzero[1:]
+    runs = [(first, end, label // 2, bool(label % 2))
+            for first, end, label in _runs(2 * steps.group + forced)]
+    return _Drive(h=steps.h, pairs=np.hstack([u[:-1], u[1:]]), runs=runs)
 
 
 def _complex_times_real(a: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -247,6 +288,18 @@ def _modal_basis(A: np.ndarray) -> _ModalBasis:
     keep = lam.imag >= 0
     return _ModalBasis(lam=lam[keep], v=V[:, keep], w=w[keep],
                        weight=np.where(lam[keep].imag > 0, 2.0, 1.0), cond=cond)
+
+
+def _schur_modal_basis(T: np.ndarray) -> _ModalBasis:
+    """:func:`_modal_basis` of a real Schur factor ``T``, from the factor itself
+    (:func:`design.schur.schur_eigenvectors`); ``cond`` from the kept vectors and
+    rows (each pair's conjugates have the same column and row sums)."""
+    lam, v, w = schur_eigenvectors(T)
+    weight = np.where(lam.imag > 0, 2.0, 1.0)
+    cond = float(np.max(np.abs(v).sum(axis=0), initial=0.0)
+                 * np.max((weight[:, None] * np.abs(w)).sum(axis=0), initial=0.0))
+    return _ModalBasis(lam=lam, v=v, w=w, weight=weight,
+                       cond=cond if np.isfinite(cond) else np.inf)
 
 
 def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np.ndarray,
@@ -331,20 +384,42 @@ def _free_response(observe: np.ndarray, lam_h: np.ndarray, z: np.ndarray,
 def _linear_scan(lam_h: np.ndarray, z0: np.ndarray, g: np.ndarray) -> np.ndarray:
     """``z[j] = exp(lam_h) z[j-1] + g[:, j-1]`` for ``j = 1..L`` from ``z0``, as (k, L).
 
-    A prefix scan (Hillis & Steele) over all k coordinates at once: after the
-    pass with shift s each column holds the sum of its last 2s input terms, each
-    weighted by ``exp(lam_h d)`` for its distance d, so ceil(log2 L) vectorised
-    passes replace L sequential steps; the weights come from ``exp`` directly,
-    not from repeated products. A stretch over which a mode grows by more than
-    ``exp(_SCAN_GROWTH)`` is stepped instead.
+    In blocks of ``b ~ sqrt(L)`` steps: within a block each coordinate's sums
+    ``sum_c exp(lam_h (a - c)) g[c]`` are one batched product with its
+    lower-triangular Toeplitz matrix of powers; the values at the block ends then
+    follow the same recurrence with ``exp(lam_h b)``, by :func:`_prefix_scan`, and
+    enter each block through ``exp(lam_h (a + 1))``. The powers come from ``exp``
+    directly, not from repeated products. A stretch shorter than :data:`_SHORT_SCAN`,
+    or over which a mode grows by more than ``exp(_SCAN_GROWTH)``, is stepped instead.
     """
-    zr = g.copy()
-    if lam_h.real.max(initial=0.0) * zr.shape[1] > _SCAN_GROWTH:  # a fast-growing mode
-        mu, z = np.exp(lam_h), z0
-        for j in range(zr.shape[1]):
+    k, length = g.shape
+    if length < _SHORT_SCAN or lam_h.real.max(initial=0.0) * length > _SCAN_GROWTH:
+        zr, mu, z = np.empty_like(g), np.exp(lam_h), z0
+        for j in range(length):
             z = zr[:, j] = mu * z + g[:, j]
         return zr
-    zr[:, 0] += np.exp(lam_h) * z0
+    b = max(1, math.isqrt(length))
+    nb = -(-length // b)
+    terms = np.zeros((k, nb * b), dtype=complex)
+    terms[:, :length] = g
+    terms[:, 0] += np.exp(lam_h) * z0
+    powers = np.exp(lam_h[:, None] * np.arange(b + 1))                  # (k, b + 1)
+    distance = np.arange(b)[:, None] - np.arange(b)[None, :]
+    toeplitz = np.where(distance >= 0, powers[:, np.maximum(distance, 0)], 0.0)  # (k, b, b)
+    local = toeplitz @ terms.reshape(k, nb, b).transpose(0, 2, 1)        # (k, b, nb)
+    ends = _prefix_scan(lam_h * b, local[:, -1, :])                     # block ends (k, nb)
+    local[:, :, 1:] += powers[:, 1:, None] * ends[:, None, :-1]
+    return local.transpose(0, 2, 1).reshape(k, nb * b)[:, :length]
+
+
+def _prefix_scan(lam_h: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """``z[j] = exp(lam_h) z[j-1] + g[:, j]`` for ``j = 0..L-1`` from ``z[-1] = 0``, (k, L).
+
+    A prefix scan (Hillis & Steele): after the pass with shift s each column holds
+    the sum of its last 2s terms, each weighted by ``exp(lam_h d)`` for its
+    distance d; ceil(log2 L) vectorised passes.
+    """
+    zr = g.copy()
     shift = 1
     while shift < zr.shape[1]:
         zr[:, shift:] += np.exp(lam_h * shift)[:, None] * zr[:, :-shift]
@@ -361,13 +436,14 @@ def _phi_functions(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     small = np.abs(z) < 0.5
     zs = np.where(small, z, 0.0)
-    phi1, phi2 = np.zeros_like(zs), np.zeros_like(zs)
+    series = np.zeros((2, z.size), dtype=complex)  # phi1 and phi2 by one Horner recursion
     for k in range(_PHI_TERMS - 1, -1, -1):
-        phi1 = phi1 * zs + 1.0 / math.factorial(k + 1)
-        phi2 = phi2 * zs + 1.0 / math.factorial(k + 2)
+        series *= zs
+        series += _PHI_COEFFICIENTS[:, k:k + 1]
     zb = np.where(small, 1.0, z)
     closed1 = np.expm1(zb) / zb
-    return np.where(small, phi1, closed1), np.where(small, phi2, (closed1 - 1.0) / zb)
+    return (np.where(small, series[0], closed1),
+            np.where(small, series[1], (closed1 - 1.0) / zb))
 
 
 def _modal_input_terms(lam: np.ndarray, h: float, wb: np.ndarray) -> np.ndarray:
@@ -376,14 +452,17 @@ def _modal_input_terms(lam: np.ndarray, h: float, wb: np.ndarray) -> np.ndarray:
     For ``z' = lam z + (W B) u`` with ``u`` linear over the step, ``Gamma1 =
     h phi2(lam h) W B`` and ``Gamma0 = h (phi1 - phi2)(lam h) W B``
     (:func:`_phi_functions`): exact per eigenvalue, without the Van Loan exponential
-    of the whole model that :func:`foh_discretise` takes.
+    of the whole model that :func:`foh_discretise` takes. A zero step (an input
+    jump) has no input terms.
     """
+    if h == 0:
+        return np.zeros((lam.size, 2 * wb.shape[1]), dtype=complex)
     phi1, phi2 = _phi_functions(lam * h)
     return np.hstack([(h * (phi1 - phi2))[:, None] * wb, (h * phi2)[:, None] * wb])
 
 
-def _propagate_modal(basis: _ModalBasis, steps: _Steps, B: np.ndarray,
-                     u: np.ndarray, x0: np.ndarray, observe: np.ndarray) -> np.ndarray:
+def _propagate_modal(basis: _ModalBasis, drive: _Drive, B: np.ndarray, x0: np.ndarray,
+                     observe: np.ndarray) -> np.ndarray:
     """``Re(observe @ z[k])`` (N, r) for the modal coordinates ``z`` of the exact FOH recursion,
     and the largest ``|z|`` each coordinate reached.
 
@@ -392,32 +471,29 @@ def _propagate_modal(basis: _ModalBasis, steps: _Steps, B: np.ndarray,
     product per stretch and the recurrences advance by :func:`_linear_scan`.
     """
     wb = basis.w @ B
-    gams = [_modal_input_terms(basis.lam, h, wb) for h in steps.h]
-    pairs = _input_pairs(u)
-    forced = np.any(pairs != 0, axis=1)
-    out = np.empty((u.shape[0], observe.shape[0]))
+    gams = [_modal_input_terms(basis.lam, h, wb) for h in drive.h]
+    out = np.empty((drive.n_samples, observe.shape[0]))
     z = basis.w @ x0
     zmax = np.abs(z)
     out[0] = (observe @ z).real
-    for start, end, label in _runs(2 * steps.group + forced):
-        grp, is_forced = divmod(label, 2)
-        lam_h = basis.lam * steps.h[grp]
+    for start, end, grp, is_forced in drive.runs:
+        lam_h = basis.lam * drive.h[grp]
         if not is_forced:
             out[start + 1:end + 1] = _free_response(observe, lam_h, z, end - start)
             z = z * np.exp(lam_h * (end - start))
             zmax = np.maximum(zmax, np.abs(z))  # |z| is monotone along a free stretch
             continue
-        zr = _linear_scan(lam_h, z, _complex_times_real(gams[grp], pairs[start:end]))
+        zr = _linear_scan(lam_h, z, _complex_times_real(gams[grp], drive.pairs[start:end]))
         out[start + 1:end + 1] = (observe @ zr).real.T
         zmax = np.maximum(zmax, np.max(np.abs(zr), axis=1))
         z = zr[:, -1]
     return out, zmax
 
 
-def _modal_outputs(basis: _ModalBasis, steps: _Steps, B, u, x0, C, return_states: bool):
+def _modal_outputs(basis: _ModalBasis, drive: _Drive, B, x0, C, return_states: bool):
     """Outputs, states (on request, else None) and the largest ``|z|`` per modal coordinate."""
     observe = C @ basis.v if not return_states else np.vstack([C @ basis.v, basis.v])
-    out, zmax = _propagate_modal(basis, steps, B, u, x0, observe * basis.weight)
+    out, zmax = _propagate_modal(basis, drive, B, x0, observe * basis.weight)
     return out[:, :C.shape[0]], (out[:, C.shape[0]:] if return_states else None), zmax
 
 
@@ -438,31 +514,37 @@ class _FreeSplit:
     basis: _ModalBasis
     w0: np.ndarray
 
-    def simulate(self, steps: _Steps, u: np.ndarray, return_states: bool, span: float):
+    def simulate(self, drive: _Drive, return_states: bool, span: float):
         """Outputs, states (or None) and the rest block's :func:`modal_error_bound`."""
         nf = self.nf
-        f_discs = [foh_discretise(self.F, h) for h in steps.h]
-        wf = _propagate_sequential(steps, f_discs, u, self.w0[:nf], scan=True)
+        f_discs = [foh_discretise(self.F, h) for h in drive.h]
+        wf = _propagate_sequential(drive, f_discs, self.w0[:nf], scan=True)
         Cf, Cr = self.F[2], self.R[2]
         if return_states:
             Cr = np.vstack([Cr, self.T[:, nf:]])
-        yr, _, zmax = _modal_outputs(self.basis, steps, self.R[1], u, self.w0[nf:], Cr, False)
+        yr, _, zmax = _modal_outputs(self.basis, drive, self.R[1], self.w0[nf:], Cr, False)
         p = self.F[2].shape[0]
         y = wf @ Cf.T + yr[:, :p]
         x = (wf @ self.T[:, :nf].T + yr[:, p:]) if return_states else None
         bound = modal_error_bound(self.basis, self.R[0], self.R[2], zmax, span,
-                                  steps.group.size)
+                                  drive.n_samples - 1)
         return y, x, bound
 
 
 def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray,
                 balanced: tuple[np.ndarray, np.ndarray]):
-    """A :class:`_FreeSplit` of ``A``, or None when it has no free block or R is ill-conditioned.
+    """``(split, jordan)``: a :class:`_FreeSplit` of ``A`` (None when it has no free block
+    or R is ill-conditioned), and whether the free block's nilpotent part alone makes
+    ``A``'s own eigenvector matrix worse conditioned than :data:`MODAL_COND_LIMIT`.
 
     ``balanced`` is ``(Ab, scale)``: ``A`` balanced by a diagonal similarity
     (:func:`_balance`), which keeps the rest block's eigenvectors well
     conditioned when states of very different scale (m, rad, controller
-    integrals) are mixed.
+    integrals) are mixed. A Jordan block ``[[0, ν], [0, 0]]`` perturbed by ``δ``
+    (the eigensolver's ``eps ||Ab||``) has eigenvalues ``±sqrt(ν δ)`` and an
+    eigenvector matrix of condition about ``sqrt(ν / δ)`` (larger Jordan blocks
+    worse), so ``||F||_1 > MODAL_COND_LIMIT^2 eps ||Ab||_1`` says the modal path
+    of ``A`` would be rejected: ``jordan``, and the caller need not try it.
     """
     from arcsec.design.lti import rigid_tolerance
 
@@ -470,24 +552,28 @@ def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray,
     tol = rigid_tolerance(Ab)
     T, Z, nf = ordered_schur(Ab, lambda lam: np.abs(lam) < tol)
     n = A.shape[0]
-    if nf == 0 or nf == n:
-        return None
     T11, T12, T22 = T[:nf, :nf], T[:nf, nf:], T[nf:, nf:]
-    basis = _modal_basis(T22)
+    jordan = bool(np.linalg.norm(T11, 1) > MODAL_COND_LIMIT ** 2 * np.finfo(float).eps
+                  * np.linalg.norm(Ab, 1)) if nf else False
+    if nf == 0 or nf == n:
+        return None, jordan
+    basis = _schur_modal_basis(T22)
     if basis.cond > MODAL_COND_LIMIT:
-        return None
+        return None, jordan
     X, scale_x, info = _TRSYL(T11, T22, -T12, isgn=-1)  # T11 X - X T22 = -T12, both in Schur form
     if info < 0:
         raise RuntimeError(f"LAPACK trsyl rejected argument {-info}")
     X = X / scale_x
-    S, Sinv = np.eye(n), np.eye(n)
-    S[:nf, nf:], Sinv[:nf, nf:] = X, -X
-    Tm = scale[:, None] * (Z @ S)                       # x = Tm w
-    Tinv = (Sinv @ Z.T) / scale[None, :]                # w = Tinv x
+    # x = Tm w with Tm = diag(scale) Z [[I, X], [0, I]], w = Tinv x, formed blockwise.
+    Tm, Tinv = Z.copy(), Z.T.copy()
+    Tm[:, nf:] += Z[:, :nf] @ X
+    Tinv[:nf] -= X @ Z[:, nf:].T
+    Tm *= scale[:, None]
+    Tinv /= scale[None, :]
     Bw, Cw, w0 = Tinv @ B, C @ Tm, Tinv @ x0
     D0 = np.zeros((C.shape[0], B.shape[1]))
     return _FreeSplit(Tm, nf, (T11, Bw[:nf], Cw[:, :nf], D0), (T22, Bw[nf:], Cw[:, nf:], D0),
-                      basis, w0)
+                      basis, w0), jordan
 
 
 def _power(phi: np.ndarray, b: int) -> np.ndarray:
@@ -508,8 +594,24 @@ def _power(phi: np.ndarray, b: int) -> np.ndarray:
     return power
 
 
+def _squared_powers(phi: np.ndarray, count: int) -> np.ndarray:
+    """``phi^i`` for ``i = 0..count-1`` as (count, n, n), by doubling: the powers found so
+    far times ``phi^(2^k)``, one batched product per doubling."""
+    out = np.empty((count, *phi.shape))
+    out[0] = np.eye(phi.shape[0])
+    have, power = 1, phi
+    while have < count:
+        more = min(have, count - have)
+        out[have:have + more] = out[:more] @ power
+        have += more
+        if have < count:
+            power = power @ power
+    return out
+
+
 def _matrix_powers_times(phi: np.ndarray, x: np.ndarray, length: int,
-                         observe: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                         observe: np.ndarray | None = None,
+                         squaring: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """``phi^j x`` for ``j = 1..length`` as (length, n), with about 2 sqrt(length) products,
     or with ``observe`` (r, n) only ``observe phi^j x`` as (length, r); and ``phi^length x``.
 
@@ -517,26 +619,35 @@ def _matrix_powers_times(phi: np.ndarray, x: np.ndarray, length: int,
     tables and one batched product replace ``length`` sequential mat-vecs. With
     ``observe`` the short table holds ``observe phi^i`` (r rows each, not n), so
     the batched product costs ``r/n`` of the states', and ``phi^b`` comes from
-    :func:`_power` (about 2 sqrt(b) products, not b).
+    :func:`_power` (about 2 sqrt(b) products, not b). With ``squaring`` (states
+    only) both tables come from :func:`_squared_powers`, about 2 log2(b) batched
+    products: as accurate as the plain products only where ``phi`` is well
+    conditioned (the split's free block in orthonormal Schur coordinates).
     """
     n = x.size
     b = int(np.ceil(np.sqrt(length + 1)))
-    if observe is None:
-        low = np.empty((b, n, n))
-        low[0] = np.eye(n)
-        for i in range(1, b):
-            low[i] = phi @ low[i - 1]
-        step = phi @ low[b - 1]
+    if squaring and observe is not None:
+        raise ValueError("squaring forms the states; it takes no observe")
+    if squaring:
+        low = _squared_powers(phi, b)
+        high = _squared_powers(phi @ low[b - 1], b) @ x
     else:
-        low = np.empty((b, *observe.shape))
-        low[0] = observe
-        for i in range(1, b):
-            low[i] = low[i - 1] @ phi
-        step = _power(phi, b)
-    high = np.empty((b, n))
-    high[0] = x
-    for q in range(1, b):
-        high[q] = step @ high[q - 1]
+        if observe is None:
+            low = np.empty((b, n, n))
+            low[0] = np.eye(n)
+            for i in range(1, b):
+                low[i] = phi @ low[i - 1]
+            step = phi @ low[b - 1]
+        else:
+            low = np.empty((b, *observe.shape))
+            low[0] = observe
+            for i in range(1, b):
+                low[i] = low[i - 1] @ phi
+            step = _power(phi, b)
+        high = np.empty((b, n))
+        high[0] = x
+        for q in range(1, b):
+            high[q] = step @ high[q - 1]
     r = low.shape[1]
     table = (low.reshape(b * r, n) @ high.T).reshape(b, r, b).transpose(2, 0, 1).reshape(b * b, r)
     if observe is None:
@@ -548,8 +659,8 @@ def _matrix_powers_times(phi: np.ndarray, x: np.ndarray, length: int,
     return table[1:length + 1], last
 
 
-def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.ndarray,
-                          x0: np.ndarray, scan: bool = False,
+def _propagate_sequential(drive: _Drive, discs: list[FohDiscretisation], x0: np.ndarray,
+                          scan: bool = False,
                           observe: np.ndarray | None = None) -> np.ndarray:
     """States (N, n) by the FOH recursion in the original coordinates, or with ``observe``
     (r, n) only ``observe @ x`` (N, r).
@@ -563,18 +674,16 @@ def _propagate_sequential(steps: _Steps, discs: list[FohDiscretisation], u: np.n
     x[s]`` (:func:`_matrix_powers_times`, which with ``observe`` forms only the
     observed part there).
     """
-    pairs = _input_pairs(u)
-    forced = np.any(pairs != 0, axis=1)
-    out = np.empty((u.shape[0], x0.size if observe is None else observe.shape[0]))
+    out = np.empty((drive.n_samples, x0.size if observe is None else observe.shape[0]))
     out[0] = x0 if observe is None else observe @ x0
     x = x0
-    for start, end, label in _runs(2 * steps.group + forced):
-        grp, is_forced = divmod(label, 2)
+    for start, end, grp, is_forced in drive.runs:
         d = discs[grp]
         if not is_forced and end - start > _SHORT_RUN:
-            out[start + 1:end + 1], x = _matrix_powers_times(d.phi, x, end - start, observe)
+            out[start + 1:end + 1], x = _matrix_powers_times(d.phi, x, end - start, observe,
+                                                             squaring=scan and observe is None)
             continue
-        w = pairs[start:end] @ np.hstack([d.gamma0, d.gamma1]).T
+        w = drive.pairs[start:end] @ np.hstack([d.gamma0, d.gamma1]).T
         if scan:
             states = _matrix_scan(d.phi, x, w)
         else:
@@ -680,8 +789,7 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
         the wrong shape or ``t`` decreases or is not finite, or ``method="modal"`` and the
         eigenvector matrix is worse conditioned than :data:`MODAL_COND_LIMIT`.
     """
-    if method not in _METHODS:
-        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+    _check_method(method)
     _check_continuous(sys)
     A, B, C, D = abcd(sys)
     n, m = B.shape
@@ -695,11 +803,34 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
         u = u[:, None]
     if u.shape != (t.size, m):
         raise ValueError(f"u must have shape (len(t), m) = ({t.size}, {m}), got {u.shape}")
+    x0 = _initial_state(x0, n)
+    y, x, label, bound = _response((A, B, C, D), t, u, x0, return_states, method)
+    inputs, outputs, states = _labels(sys, n, m, C.shape[0])
+    return TimeResponse(t=t, y=y, x=x, u=u, output_names=outputs, input_names=inputs,
+                        state_names=states, method=label, error_bound=bound)
+
+
+def _check_method(method: str) -> None:
+    """Raise ValueError for a ``method`` that is not one of :data:`_METHODS`."""
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+
+
+def _initial_state(x0, n: int) -> np.ndarray:
+    """``x0`` as a float vector of n entries (zero when None); ValueError otherwise."""
     x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.shape != (n,):
         raise ValueError(f"x0 must have {n} entries, got {x0.size}")
+    return x0
 
-    steps = _group_steps(t)
+
+def _response(sys: tuple, t: np.ndarray, u: np.ndarray, x0: np.ndarray, return_states: bool,
+              method: str):
+    """``(y, x, method used, error bound)`` of :func:`simulate_foh` for checked arguments:
+    the matrices ``(A, B, C, D)``, times (N,), inputs (N, m) and the initial state."""
+    A, B, C, D = sys
+    n = A.shape[0]
+    drive = _drive(_group_steps(t), u)
     span = float(t[-1] - t[0])
     if method == "modal" and n == 0:
         raise ValueError("method='modal' needs at least one state; use method='sequential'")
@@ -710,7 +841,9 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
 
     y, x, label, bound = None, None, "sequential", float("nan")
     balanced = _balance(A) if method == "auto" and n else None
-    for path in _paths(None if balanced is None else balanced[0], method):
+    paths = list(_paths(None if balanced is None else balanced[0], method))
+    while paths:
+        path = paths.pop(0)
         if path == "modal":
             basis = _modal_basis(A)
             if basis.cond > MODAL_COND_LIMIT:
@@ -718,28 +851,28 @@ def simulate_foh(sys, t, u, x0=None, *, return_states: bool = False,
                     raise ValueError(f"eigenvector condition number {basis.cond:.3g} exceeds "
                                      f"{MODAL_COND_LIMIT:.0e}; use method='sequential'")
                 continue
-            y, x, zmax = _modal_outputs(basis, steps, B, u, x0, C, return_states)
+            y, x, zmax = _modal_outputs(basis, drive, B, x0, C, return_states)
             bound = modal_error_bound(basis, A, C, zmax, span, t.size - 1, balanced)
         else:
-            split = _split_free(A, B, C, x0, balanced)
+            split, jordan = _split_free(A, B, C, x0, balanced)
+            if jordan and "modal" in paths:  # A's own modal basis would be rejected
+                paths.remove("modal")
             if split is None:
                 continue
-            y, x, bound = split.simulate(steps, u, return_states, span)
+            y, x, bound = split.simulate(drive, return_states, span)
         label = path
         if acceptable(y, bound):
             break
         y = None
     if y is None:
-        discs = [foh_discretise((A, B, C, D), h) for h in steps.h]
+        discs = [foh_discretise((A, B, C, D), h) for h in drive.h]
         if return_states:
-            x = _propagate_sequential(steps, discs, u, x0)
+            x = _propagate_sequential(drive, discs, x0)
             y = x @ C.T
         else:
-            x, y = None, _propagate_sequential(steps, discs, u, x0, observe=C)
+            x, y = None, _propagate_sequential(drive, discs, x0, observe=C)
         label, bound = "sequential", float("nan")
-    inputs, outputs, states = _labels(sys, n, m, C.shape[0])
-    return TimeResponse(t=t, y=y + u @ D.T, x=x, u=u, output_names=outputs, input_names=inputs,
-                        state_names=states, method=label, error_bound=bound)
+    return y + u @ D.T, x, label, bound
 
 
 def _input_indices(sys, inputs: Sequence[int | str], m: int) -> list[int]:
@@ -804,8 +937,9 @@ def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
     """Exact response to a piecewise-linear force profile on ``t = 0, dt, ..., <= t_end`` (s).
 
     The force vector (N) along ``profile.direction`` drives the three input
-    channels ``inputs``; other inputs are zero, so only those three columns of
-    ``B`` and ``D`` enter the simulation. The profile knots (including both
+    channels ``inputs``; other inputs are zero, and the force is its magnitude
+    times the fixed direction, so the simulation is driven through the one column
+    ``B[:, inputs] direction`` (and ``D`` likewise). The profile knots (including both
     sides of each jump) are inserted into the simulation grid, so the response at
     every sample is exact wherever the knots fall; knots within ``1e-9 dt`` of a
     sample are moved onto it. At a jump the returned sample is the value just after it.
@@ -848,7 +982,8 @@ def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
         raise ValueError(f"need dt > 0 and t_end >= 0, got dt={dt}, t_end={t_end}")
     if profile.start_s < 0:
         raise ValueError(f"the profile starts before t = 0 (start_s = {profile.start_s})")
-    _check_continuous(sys)  # the reduced model passed on below is a plain tuple
+    _check_method(method)
+    _check_continuous(sys)
     A, B, C, D = abcd(sys)
     channels = _input_indices(sys, inputs, B.shape[1])
     rows = _output_indices(sys, outputs, C.shape[0])
@@ -867,16 +1002,18 @@ def simulate_profile(sys, profile: ForceProfile, t_end: float, dt: float,
     f_all = np.concatenate([profile.force(grid[free]), kf])
     order = np.argsort(t_all, kind="stable")
     t_all, f_all = t_all[order], f_all[order]
-    force = f_all[:, None] * np.asarray(profile.direction)
+    direction = np.asarray(profile.direction, dtype=float)
 
-    reduced = (A, B[:, channels], C[rows], D[np.ix_(rows, channels)])
-    full = simulate_foh(reduced, t_all, force, x0, return_states=return_states, method=method)
+    # The force is f(t) times a fixed direction: one input column, B[:, channels] direction.
+    reduced = (A, B[:, channels] @ direction[:, None], C[rows],
+               D[np.ix_(rows, channels)] @ direction[:, None])
+    y, x, label, bound = _response(reduced, t_all, f_all[:, None], _initial_state(x0, A.shape[0]),
+                                   return_states, method)
     at = np.searchsorted(t_all, grid, side="right") - 1
     u = np.zeros((grid.size, B.shape[1]))
-    u[:, channels] = force[at]
+    u[:, channels] = f_all[at, None] * direction
     input_names, output_names, state_names = _labels(sys, A.shape[0], B.shape[1], C.shape[0])
-    return dataclasses.replace(full, t=grid, y=full.y[at], u=u,
-                               x=None if full.x is None else full.x[at],
-                               input_names=input_names,
-                               output_names=tuple(output_names[i] for i in rows),
-                               state_names=state_names)
+    return TimeResponse(t=grid, y=y[at], x=None if x is None else x[at], u=u,
+                        output_names=tuple(output_names[i] for i in rows),
+                        input_names=input_names, state_names=state_names, method=label,
+                        error_bound=bound)

@@ -10,7 +10,14 @@ import pytest
 import scipy.linalg
 import scipy.optimize
 
-from arcsec.design.schur import complex_schur, ordered_schur, reorder_schur, schur_eigenvalues
+from arcsec.design.lapack import trevc
+from arcsec.design.schur import (
+    complex_schur,
+    ordered_schur,
+    reorder_schur,
+    schur_eigenvalues,
+    schur_eigenvectors,
+)
 
 
 def flexible(n: int, rng) -> np.ndarray:
@@ -70,3 +77,38 @@ def test_reorder_schur_with_nothing_or_everything_selected_keeps_the_form():
     for select, sdim in ((np.zeros(12, bool), 0), (np.ones(12, bool), 12)):
         T2, Z2, got = reorder_schur(T, Z, select)
         assert got == sdim and np.array_equal(T2, T) and np.array_equal(Z2, Z)
+
+
+@pytest.mark.parametrize("n", [1, 6, 31, 60])
+def test_schur_eigenvectors_are_eigenvectors_and_the_inverse_rows(n):
+    """Against the definitions T v = λ v, w T = λ w, and against numpy's inverse of the
+    full eigenvector matrix (kept vectors and their conjugates)."""
+    rng = np.random.default_rng(n)
+    A = flexible(n, rng) if n >= 6 else rng.standard_normal((n, n))
+    A[:2, :2] += 0.0 if n < 6 else 1e-3 * np.eye(2)  # split the rigid pair: diagonalisable
+    T, _ = scipy.linalg.schur(A, output="real")
+    lam, V, W = schur_eigenvectors(T)
+    assert lam.size == np.sum(schur_eigenvalues(T).imag >= 0)
+    assert np.all(lam.imag >= 0)
+    scale = np.linalg.norm(T, 1)
+    assert np.max(np.abs(T @ V - V * lam)) < 1e-13 * scale
+    assert np.max(np.abs(W @ T - lam[:, None] * W) / np.abs(W).max(axis=1, keepdims=True)) \
+        < 1e-13 * scale
+    np.testing.assert_allclose(np.linalg.norm(V, axis=0), 1.0, rtol=1e-14)
+    pair = lam.imag > 0
+    full_V = np.hstack([V, V[:, pair].conj()])
+    full_W = np.vstack([W, W[pair].conj()])
+    cond = np.linalg.cond(full_V)
+    assert np.max(np.abs(full_W - np.linalg.inv(full_V))) < 1e-13 * cond * np.abs(full_W).max()
+
+
+def test_schur_eigenvectors_of_a_defective_factor_are_not_finite_or_huge():
+    """A Jordan block has one eigenvector: the scaled left rows blow up (1/(w v) with w v = 0)."""
+    T = np.array([[0.0, 1.0, 0.3], [0.0, 0.0, 2.0], [0.0, 0.0, -1.0]])
+    _, _, W = schur_eigenvectors(T)
+    assert not np.all(np.isfinite(W)) or np.abs(W).max() > 1e12
+
+
+def test_trevc_rejects_a_non_square_matrix():
+    with pytest.raises(ValueError, match="square"):
+        trevc(np.zeros((2, 3)))

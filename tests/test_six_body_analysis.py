@@ -89,14 +89,17 @@ def test_locus_points_equal_eig(iog_loop):
 
 def test_split_path_skips_the_full_eigendecomposition_of_a_singular_loop(monkeypatch):
     """Free modes make the closed loop singular: 'auto' splits first and decomposes only the
-    rest block, instead of decomposing the whole (defective) matrix and discarding it."""
+    rest block (from its Schur factor), instead of decomposing the whole (defective) matrix
+    and discarding it."""
     import arcsec.design.timeresponse as tr
     from arcsec.plants.ips.crew import CrewMotionProfile
     from arcsec.plants.ips.loops import CREW_INPUTS, calibrated, closed_ips
 
     sizes = []
-    decompose = tr._modal_basis
-    monkeypatch.setattr(tr, "_modal_basis", lambda A: sizes.append(A.shape[0]) or decompose(A))
+    decompose = tr._schur_modal_basis
+    monkeypatch.setattr(tr, "_schur_modal_basis",
+                        lambda T: sizes.append(T.shape[0]) or decompose(T))
+    monkeypatch.setattr(tr, "_modal_basis", lambda A: pytest.fail("full modal basis taken"))
     cl = closed_ips("iog", {}, 2.0, calibrated())
     out = tr.simulate_profile(cl, CrewMotionProfile(amplitude_n=100.0), 2.0, 2e-3, CREW_INPUTS,
                               outputs=("los_theta_x",))
@@ -180,3 +183,22 @@ def test_zoomed_peaks_equal_a_zoom_on_exact_values_only(iog_loop):
     ours_v = np.array([value(j, resp(np.array([w])))[0] for j, w in enumerate(ours)])
     ref_v = np.array([value(j, resp(np.array([w])))[0] for j, w in enumerate(ref)])
     assert np.max(np.abs(ours_v - ref_v) / np.abs(ref_v)) <= 1e-12
+
+
+def test_a_jordan_free_block_skips_the_modal_path_when_the_split_is_rejected(monkeypatch):
+    """At 0.5 Hz the six-body loop's rest block is too ill-conditioned for the split
+    (cond > 1e6) and its free block is a Jordan block of norm ~25, far above
+    MODAL_COND_LIMIT^2 eps ||A||: 'auto' goes straight to the sequential path, without
+    decomposing the whole matrix, and gives what method='sequential' gives."""
+    import arcsec.design.timeresponse as tr
+    from arcsec.plants.ips.crew import CrewMotionProfile
+    from arcsec.plants.ips.loops import CREW_INPUTS, calibrated, closed_ips
+
+    cl = closed_ips("iog", {}, 0.5, calibrated())
+    profile = CrewMotionProfile(amplitude_n=100.0)
+    monkeypatch.setattr(tr, "_modal_basis", lambda A: pytest.fail("full modal basis taken"))
+    out = tr.simulate_profile(cl, profile, 3.0, 2e-3, CREW_INPUTS, outputs=("los_theta_x",))
+    assert out.method == "sequential"
+    ref = tr.simulate_profile(cl, profile, 3.0, 2e-3, CREW_INPUTS, outputs=("los_theta_x",),
+                              method="sequential")
+    np.testing.assert_array_equal(out.y, ref.y)

@@ -340,3 +340,23 @@ def test_sequential_path_equals_an_extended_precision_recurrence(return_states):
         x = phi @ x + g0 @ u[k] + g1 @ u[k + 1]
         ref[k + 1] = C @ x
     assert peak_error(y, ref) < 3e-11  # 1.3e-11 (states) and 1.8e-11 (outputs only)
+
+
+@pytest.mark.parametrize("length", [33, 200, 3160])
+def test_squared_power_tables_equal_extended_precision_steps_on_a_free_block(length):
+    """The split's free block (eigenvalues at the origin, upper triangular in orthonormal
+    Schur coordinates): power tables by doubling against phi^j x stepped in long double."""
+    from arcsec.design.timeresponse import _matrix_powers_times
+
+    rng = np.random.default_rng(length)
+    F = np.triu(rng.standard_normal((9, 9)), 1) * 0.3 + np.diag(rng.uniform(-1e-6, 1e-6, 9))
+    phi = scipy.linalg.expm(F * 5e-3)
+    x0 = rng.standard_normal(9)
+    table, last = _matrix_powers_times(phi, x0, length, squaring=True)
+    x, ref = x0.astype(np.longdouble), np.empty((length, 9), dtype=np.longdouble)
+    for j in range(length):
+        x = phi.astype(np.longdouble) @ x
+        ref[j] = x
+    scale = np.abs(ref).max()
+    assert np.max(np.abs(table - ref)) < 1e-13 * scale
+    np.testing.assert_array_equal(last, table[-1])
