@@ -36,6 +36,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.lapack import trevc
 from arcsec.design.lti import rigid_tolerance, siso_abcd
 from arcsec.design.schur import complex_schur
 from arcsec.design.zeros import transmission_zeros
@@ -61,6 +62,7 @@ _ZTRTRS = scipy.linalg.lapack.ztrtrs
 _TRSM = scipy.linalg.blas.ztrsm
 _ZTRCON = scipy.linalg.lapack.ztrcon
 _ZTREXC = scipy.linalg.lapack.ztrexc
+_ZTRSYL = scipy.linalg.lapack.ztrsyl
 #: A block of the block-diagonal form larger than this (rows) makes the Schur form be
 #: reordered by eigenvalue modulus (:func:`_by_modulus`) and split again.
 _LARGE_BLOCK = 8
@@ -73,37 +75,48 @@ _CLUSTER_OFFSETS = np.array([-8, -4, -2, -1, -0.5, -0.25, 0, 0.25, 0.5, 1, 2, 4,
 def _block_diagonalize(T: np.ndarray):
     """Block starts and unit upper triangular ``Y`` with ``T Y = Y D``, D the diagonal blocks.
 
-    Rows from the bottom up: row i of ``T Y = Y D`` beyond its own block reads
-    ``Y_i (D_22 - T_ii I) = T[i, i+1:] Y[i+1:, :]``, solved with the blocks found
-    so far (divisions for 1×1 blocks, a short recursion in larger ones). Where an
-    entry exceeds :data:`_DECOUPLING_BOUND` (``T_ii`` too close to an eigenvalue
-    below), row i joins every block down to the last such column, and its entries
-    inside the merged block are dropped (``Y`` is the identity there); the entries
-    beyond a block do not depend on how the rows above it are grouped.
+    Where every eigenvalue is its own block, column j of ``Y`` is the eigenvector
+    of ``T_jj`` scaled to ``Y_jj = 1`` (LAPACK ``ztrevc``, :func:`design.lapack.trevc`).
+    Where an entry ``Y_ij`` exceeds :data:`_DECOUPLING_BOUND` (``T_ii`` too close
+    to an eigenvalue below), row i joins every block down to the last such
+    column: inside the merged block ``K`` ``Y`` is the identity, and the rows
+    above it solve ``T_11 X - X T_KK = -T_1K`` (LAPACK ``ztrsyl``). The lowest
+    offending row is merged first, so each row is judged with the blocks below it
+    settled, as a bottom-up pass would judge it; the entries beyond a block do not
+    depend on how the rows above it are grouped, and a merge changes only the rows
+    above the merged block. LAPACK replaces a divisor ``T_ii - λ`` smaller than
+    ``eps |λ|`` by that size, so a nonzero entry computed with one (a coupling
+    between coincident eigenvalues: a Jordan block, whose exact entry is infinite)
+    offends too; an exactly zero one (coincident but uncoupled) does not.
     """
     n = T.shape[0]
+    _, E = trevc(T, side="right")
+    with np.errstate(divide="ignore", invalid="ignore"):  # a diagonal that underflowed in
+        Y = np.ascontiguousarray(E / np.diag(E)[None, :])  # ztrevc's scaling: inf, merged
+    np.fill_diagonal(Y, 1.0)
     lam = np.diag(T)
-    Y = np.eye(n, dtype=complex)
+    eps = np.finfo(float).eps
+    divisor = np.maximum(eps * (np.abs(lam.real) + np.abs(lam.imag)), np.finfo(float).tiny / eps)
+    close = np.abs(lam[:, None] - lam[None, :]) < divisor[None, :]  # ztrevc's replaced divisors
+    replaced = np.triu(close, 1)  # entries of Y computed with a replaced divisor
     ends = np.arange(1, n + 1)  # ends[k]: end (exclusive) of the block holding row k
-    larger = []  # (start, end) of the blocks below row i that are larger than 1×1
-    gaps = lam[None, :] - lam[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):  # equal eigenvalues: inf/nan, merged
-        for i in range(n - 2, -1, -1):
-            g = T[i, i + 1:] @ Y[i + 1:, i + 1:]
-            gap = gaps[i, i + 1:]
-            y = Y[i, i + 1:]
-            np.divide(g, gap, out=y)
-            for k, e in larger:  # forward recursion y_K (T_KK - T_ii I) = g_K
-                for c in range(k + 1 - i - 1, e - i - 1):
-                    y[c] = (g[c] - y[k - i - 1:c] @ T[k:c + i + 1, c + i + 1]) / gap[c]
-            if not np.abs(y).max() <= _DECOUPLING_BOUND:  # also catches NaN
-                far = np.flatnonzero(~(np.abs(y) <= _DECOUPLING_BOUND))
-                end = int(ends[far[-1] + i + 1])
-                Y[i + 1:end, i + 1:end] = np.eye(end - i - 1)
-                y[:end - i - 1] = 0.0
-                ends[i:end] = end
-                larger = [(k, e) for k, e in larger if k >= end] + [(i, end)]
-    return np.unique(np.concatenate(([0], ends))), Y
+    while True:
+        with np.errstate(invalid="ignore"):
+            far = ~(np.abs(np.triu(Y, 1)) <= _DECOUPLING_BOUND) | (replaced & (Y != 0))
+        rows = np.flatnonzero(far.any(axis=1))  # (the first test also catches inf and NaN)
+        if not rows.size:
+            return np.unique(np.concatenate(([0], ends))), Y
+        i = int(rows[-1])
+        end = int(ends[np.flatnonzero(far[i])[-1]])
+        ends[i:end] = end
+        Y[i:end, i:end] = np.eye(end - i)
+        replaced[i:end, i:end] = False
+        if i:
+            X, scale, info = _ZTRSYL(T[:i, :i], T[i:end, i:end], -T[:i, i:end], isgn=-1)
+            if info < 0:  # pragma: no cover - only for illegal arguments
+                raise RuntimeError(f"LAPACK trsyl rejected argument {-info}")
+            Y[:i, i:end] = X / scale
+            replaced[:i, i:end] = close[:i, i:end].any(axis=1)[:, None]  # ztrsyl perturbs too
 
 
 def _by_modulus(T: np.ndarray, Z: np.ndarray, starts: np.ndarray, Y: np.ndarray):
@@ -367,6 +380,8 @@ class SisoResponse:
     def __call__(self, omega) -> np.ndarray:
         """Exact response at the frequencies ``omega`` (rad/s, any shape); complex array."""
         omega = np.asarray(omega, dtype=float)
+        if omega.size == 0:
+            return np.zeros(omega.shape, dtype=complex)
         x, dw, _ = self._refined(1j * omega.ravel())
         # The last correction enters only the output: C (x + to_x dw) = C x + c dw.
         return (self._cx @ x + self._c @ dw + self._d).reshape(omega.shape)

@@ -17,6 +17,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg
 import scipy.optimize
 
 from arcsec.design.controllers import pd_rolloff_controller
@@ -181,17 +182,91 @@ def test_with_io_is_exact_for_another_input_and_output():
     np.testing.assert_allclose(other.scan(w), fresh.scan(w), rtol=1e-9)
 
 
-def test_a_reordering_that_does_not_help_leaves_a_consistent_form():
-    """Six identical modes (a 12-eigenvalue block in any order, all of one modulus): the
-    reordering by modulus is tried and dropped, and the original Schur form, untouched by
-    the swaps tried on a copy, gives the exact response."""
+@pytest.mark.parametrize("chained", [True, False])
+def test_a_reordering_that_does_not_help_leaves_a_consistent_form(chained):
+    """Six identical modes, each driving the next (Jordan chains: a 12-eigenvalue block in
+    any order, all of one modulus): the reordering by modulus is tried and dropped, and the
+    original Schur form, untouched by the swaps tried on a copy, gives the exact response.
+    Uncoupled, the repeated eigenvalues need no block: the decoupling entries between them
+    are zero, and every eigenvalue is its own block."""
     A = scipy.linalg.block_diag(*[_mode(10.0)] * 6, _mode(3.0), _mode(400.0))
+    for k in range(5 if chained else 0):
+        A[2 * k, 2 * k + 2] = 0.5
     rng = np.random.default_rng(5)
     n = A.shape[0]
     mats = (A, rng.uniform(0.5, 1.0, (n, 1)), rng.uniform(0.5, 1.0, (1, n)), np.zeros((1, 1)))
     resp = SisoResponse(mats)
-    assert max(g[2] for g in resp._groups) > 8  # the large block stays
+    assert max((g[2] for g in resp._groups), default=1) == (12 if chained else 1)
     w = np.concatenate([np.geomspace(0.1, 1e4, 100), 10 + np.linspace(-0.2, 0.2, 21)])
     ref = np.array([lu_response(mats, x) for x in w])
     assert np.max(np.abs(resp(w) - ref) / np.abs(ref)) <= 1e-12
     assert np.max(np.abs(resp.scan(w) - ref) / np.abs(ref)) <= 1e-10
+
+
+def _row_by_row_blocks(T: np.ndarray, bound: float):
+    """The block-diagonal form by its definition, bottom-up row by row: row i of
+    ``T Y = Y D`` beyond its own block reads ``Y_i (D - T_ii I) = T[i, i+1:] Y[i+1:, :]``;
+    an entry above ``bound`` merges row i with every block down to that column's."""
+    n = T.shape[0]
+    lam = np.diag(T)
+    Y = np.eye(n, dtype=complex)
+    ends = np.arange(1, n + 1)
+    larger = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(n - 2, -1, -1):
+            g = T[i, i + 1:] @ Y[i + 1:, i + 1:]
+            gap = lam[i + 1:] - lam[i]
+            y = Y[i, i + 1:]
+            np.divide(g, gap, out=y)
+            for k, e in larger:
+                for c in range(k - i, e - i - 1):
+                    y[c] = (g[c] - y[k - i - 1:c] @ T[k:c + i + 1, c + i + 1]) / gap[c]
+            if not np.abs(y).max() <= bound:
+                far = np.flatnonzero(~(np.abs(y) <= bound))
+                end = int(ends[far[-1] + i + 1])
+                Y[i + 1:end, i + 1:end] = np.eye(end - i - 1)
+                y[:end - i - 1] = 0.0
+                ends[i:end] = end
+                larger = [(k, e) for k, e in larger if k >= end] + [(i, end)]
+    return np.unique(np.concatenate(([0], ends))), Y
+
+
+@pytest.mark.parametrize("case", ["loop", "clusters", "random", "jordan"])
+def test_block_diagonal_form_equals_its_row_by_row_definition(case):
+    """``_block_diagonalize`` (LAPACK eigenvectors, merges by Sylvester solves) against the
+    bottom-up recursion that defines it: the same blocks, and ``T Y = Y D`` to rounding
+    column by column, as the recursion has it. (Y itself agrees only to its conditioning:
+    entries up to the bound 1e4 amplify the different rounding of the two, to 3e-6
+    relative on the clusters.)"""
+    from arcsec.design.freqresp import _DECOUPLING_BOUND, _block_diagonalize
+
+    rng = np.random.default_rng(3)
+    if case == "loop":
+        A = loop_matrices(29)[0]
+    elif case == "clusters":  # a rigid pair, near-coincident modes, a defective pair
+        A, *_ = defective_model()
+    else:
+        A = rng.standard_normal((40, 40))
+    basis = rng.standard_normal(A.shape)
+    T = scipy.linalg.schur(basis @ A @ np.linalg.inv(basis), output="complex")[0]
+    if case == "jordan":  # coincident eigenvalues coupled at rounding level (identical filters)
+        T = np.triu(rng.standard_normal((30, 30)) + 1j * rng.standard_normal((30, 30)), 1)
+        T[np.diag_indices(30)] = -rng.uniform(1, 1000, 30) + 1j * rng.uniform(-50, 50, 30)
+        T[21, 21] = T[22, 22] = -900.0
+        T[21, 22] = -1.2e-12
+        T[21, 23:] *= 1e-9  # row 21 otherwise couples to the far columns as well
+    starts, Y = _block_diagonalize(T)
+    ref_starts, ref_Y = _row_by_row_blocks(T, _DECOUPLING_BOUND)
+    np.testing.assert_array_equal(starts, ref_starts)
+    D = np.zeros_like(T)
+    for lo, hi in zip(starts[:-1], starts[1:], strict=True):
+        D[lo:hi, lo:hi] = T[lo:hi, lo:hi]
+        np.testing.assert_array_equal(Y[lo:hi, lo:hi], np.eye(hi - lo))
+    np.testing.assert_array_equal(np.tril(Y, -1), 0.0)
+    for ours in (Y, ref_Y):
+        column_residual = np.abs(T @ ours - ours @ D).max(axis=0)
+        assert np.all(column_residual <= 4e-16 * (np.abs(T) @ np.abs(ours)).max(axis=0))
+    if case != "random":
+        assert np.diff(starts).max() > 1  # merges happened
+    if case == "jordan":
+        assert 21 in starts and 23 in starts and 22 not in starts

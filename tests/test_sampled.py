@@ -448,3 +448,28 @@ def test_allowable_steps_hold_in_the_nonlinear_run_and_contribution_matches_tabl
         ** 2 + table.loc["torque step (white model, 3-sigma)",
                          "contribution_at_nominal_arcsec"] ** 2, rel=1e-9)
     assert c.noise_rpe_arcsec <= c.noise_ape_arcsec
+
+
+def test_disk_margin_of_the_sampled_pallet_loop_equals_a_brute_force_lu_search():
+    """The FP loop sampled at 450 Hz (critical axis) has two identical filter poles coupled
+    at rounding level: a Jordan pair the block-diagonal form must keep together, or the
+    unrefined scan errs by 1e-6 and the disk peak is picked at the wrong resonance. The
+    margin's peaks against a dense LU evaluation of the w-plane loop, refined locally."""
+    from arcsec.design.sampled import _w_plane
+
+    design, config = nominal_design("fp"), Config()
+    channel = design.critical_channel
+    sampled = design.sampler.at(450.0, config.delay_fraction / 450.0)
+    A, B, C, D = _w_plane(*sampled.loop_transfer(channel), sampled.period_s)
+    n = A.shape[0]
+
+    def disk(nu):  # |S - 1/2| (balanced disk, skew 0) at w-plane frequencies nu (rad/s)
+        L = np.array([(C @ np.linalg.solve(1j * x * np.eye(n) - A, B))[0, 0] for x in nu])
+        return np.abs(1 / (1 + L + D[0, 0]) - 0.5)
+
+    grid = np.geomspace(1.0, 1e4, 12000)
+    best = grid[np.argmax(disk(grid))]
+    near = np.linspace(best * 0.999, best * 1.001, 801)
+    peak = disk(near).max()
+    m = loop_margins((A, B, C, D), n_rigid=sampled.n_unit, allow_unstable=True)
+    assert abs(m.disk.alpha - 1 / peak) <= 1e-7 / peak
