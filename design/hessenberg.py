@@ -21,24 +21,14 @@ import ctypes
 
 import numpy as np
 import scipy.linalg
-from scipy.linalg import cython_lapack
 
-
-def _lapack(name: str):
-    capsule = cython_lapack.__pyx_capi__[name]
-    get_name = ctypes.pythonapi.PyCapsule_GetName
-    get_name.restype, get_name.argtypes = ctypes.c_char_p, [ctypes.py_object]
-    get_pointer = ctypes.pythonapi.PyCapsule_GetPointer
-    get_pointer.restype, get_pointer.argtypes = ctypes.c_void_p, [ctypes.py_object,
-                                                                  ctypes.c_char_p]
-    return get_pointer(capsule, get_name(capsule))
-
+from arcsec.design.lapack import routine
 
 _INT = ctypes.POINTER(ctypes.c_int)
 _DBL = ctypes.POINTER(ctypes.c_double)
 _CHR = ctypes.c_char_p
-_DHSEQR = ctypes.CFUNCTYPE(None, _CHR, _CHR, _INT, _INT, _INT, _DBL, _INT, _DBL, _DBL, _DBL,
-                           _INT, _DBL, _INT, _INT)(_lapack("dhseqr"))
+_DHSEQR = routine("dhseqr", (_CHR, _CHR, _INT, _INT, _INT, _DBL, _INT, _DBL, _DBL, _DBL,
+                             _INT, _DBL, _INT, _INT))
 
 
 class _Hseqr:

@@ -2,13 +2,14 @@
 
 ``scipy.linalg.cython_lapack`` exports every routine of the LAPACK that scipy
 is linked with as a ``PyCapsule`` holding its function pointer (for Cython
-modules). :func:`_routine` reads that pointer with ``ctypes`` and declares
-the Fortran calling convention (every argument by reference), so the routine
-runs exactly as scipy's wrapped ones do, with no compiled code of our own and
-no second LAPACK. Used for ``dtrevc`` and ``ztrevc``: the eigenvectors of a
-Schur factor by back substitution, which ``numpy.linalg.eig`` would recompute
-from a new Hessenberg and Schur reduction of a matrix that is already
-(quasi-)triangular.
+modules). :func:`routine` reads that pointer with ``ctypes`` and declares the
+Fortran calling convention (every argument by reference), so the routine runs
+exactly as scipy's wrapped ones do, with no compiled code of our own and no
+second LAPACK. Used for ``dhseqr`` without Schur vectors on a kept workspace
+(:mod:`design.hessenberg`) and for ``dtrevc`` / ``ztrevc`` (:func:`trevc`): the
+eigenvectors of a Schur factor by back substitution, which ``numpy.linalg.eig``
+would recompute from a new Hessenberg and Schur reduction of a matrix that is
+already (quasi-)triangular.
 """
 
 from __future__ import annotations
@@ -25,14 +26,28 @@ _CAPSULE_POINTER = ctypes.pythonapi.PyCapsule_GetPointer
 _CAPSULE_POINTER.restype = ctypes.c_void_p
 _CAPSULE_POINTER.argtypes = [ctypes.py_object, ctypes.c_char_p]
 _ONE = ctypes.c_int(1)  # leading dimension of an output LAPACK does not reference
+_POINTERS = (ctypes.c_void_p,)  # untyped argument pointers
 
 
 @functools.cache
-def _routine(name: str, n_args: int):
-    """The LAPACK routine ``name`` of scipy's LAPACK, taking ``n_args`` pointers."""
+def routine(name: str, argtypes: tuple):
+    """The LAPACK routine ``name`` of scipy's LAPACK as a ctypes function.
+
+    Parameters
+    ----------
+    name : str
+        LAPACK name, e.g. "dhseqr".
+    argtypes : tuple
+        The ctypes type of each argument (pointers: Fortran passes all by reference).
+
+    Returns
+    -------
+    ctypes function
+        Returns nothing; results come back through the arguments.
+    """
     capsule = scipy.linalg.cython_lapack.__pyx_capi__[name]
     address = _CAPSULE_POINTER(capsule, _CAPSULE_NAME(capsule))
-    return ctypes.CFUNCTYPE(None, *([ctypes.c_void_p] * n_args))(address)
+    return ctypes.CFUNCTYPE(None, *argtypes)(address)
 
 
 def trevc(T: np.ndarray, side: str = "both"):
@@ -81,10 +96,11 @@ def trevc(T: np.ndarray, side: str = "both"):
     # Workspace held in names: a temporary's buffer could be freed before the call.
     if real:
         work = np.empty(3 * n)
-        _routine("dtrevc", 14)(*head, work.ctypes.data, ctypes.byref(info))
+        routine("dtrevc", _POINTERS * 14)(*head, work.ctypes.data, ctypes.byref(info))
     else:
         work, rwork = np.empty(2 * n, dtype=complex), np.empty(n)
-        _routine("ztrevc", 15)(*head, work.ctypes.data, rwork.ctypes.data, ctypes.byref(info))
+        routine("ztrevc", _POINTERS * 15)(*head, work.ctypes.data, rwork.ctypes.data,
+                                          ctypes.byref(info))
     if info.value:  # pragma: no cover - ?trevc only reports illegal arguments
         raise ValueError(f"LAPACK trevc rejected argument {-info.value}")
     return VL, VR
