@@ -320,6 +320,26 @@ def test_a_dask_sweep_without_workers_stops_with_one_line_and_resumes(tmp_path):
     assert [p.read_bytes() for p in paths] == [p.read_bytes() for p in serial]
 
 
+def quick_noise(chunk) -> xr.Dataset:
+    """Random numbers from the chunk's seed."""
+    return xr.Dataset({"x": ("i", chunk.rng().standard_normal(4))},
+                      coords={"chunk": chunk.index})
+
+
+def test_pool_workers_send_encoded_chunks_and_this_process_only_writes(tmp_path, monkeypatch):
+    """The netCDF encoding runs where a chunk was computed: with ``encode`` broken in this
+    process only, a pool sweep still stores every chunk, bit-identical to a serial one."""
+    import arcsec.studies.framework.sweep_exec as sweep_exec
+
+    chunks = make_chunks([None] * 6)
+    serial = run_chunks(quick_noise, chunks, executor="serial", store_dir=tmp_path / "serial",
+                        progress=False)
+    monkeypatch.setattr(sweep_exec, "encode", lambda dataset: pytest.fail("encoded here"))
+    pool = run_chunks(quick_noise, chunks, executor="local", workers=2,
+                      store_dir=tmp_path / "pool", progress=False)
+    assert [p.read_bytes() for p in pool] == [p.read_bytes() for p in serial]
+
+
 # --- the local pool ends with its parent -------------------------------------------------------
 
 POOL_SWEEP = """

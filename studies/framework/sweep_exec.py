@@ -9,9 +9,9 @@ start of the file's SHA-256; a temporary file and a rename, so a file is
 either complete or absent, and a damaged one is recognised, discarded with
 one warning line and recomputed). It returns the chunk files
 in chunk order, so the assembled result does not depend on the order in
-which chunks finish, on the executor or on the number of workers. Results
-travel back to this process, which encodes and writes them while the workers
-go on, so the workers need no shared file system.
+which chunks finish, on the executor or on the number of workers. Results,
+encoded where they were computed, travel back to this process as bytes, and it
+writes them while the workers go on, so the workers need no shared file system.
 
 * ``executor="local"``: a ``concurrent.futures.ProcessPoolExecutor`` (one
   process per core by default, forked from a fork server that has imported
@@ -48,6 +48,7 @@ worker that dies.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import json
@@ -111,6 +112,13 @@ class SweepStalled(RuntimeError):
 def encode(dataset) -> bytes:
     """A chunk's dataset as netCDF 3 bytes (scipy engine: no HDF5 library needed)."""
     return bytes(dataset.to_netcdf(engine="scipy"))
+
+
+def _evaluate_encoded(fn: Callable, chunk: Chunk) -> bytes:
+    """``fn(chunk)`` encoded (:func:`encode`) where it ran: a worker sends back bytes, and
+    this process neither unpickles a dataset nor encodes it (on two cores its CPU is
+    what the workers lack)."""
+    return encode(fn(chunk))
 
 
 def load_chunk(path: str | Path):
@@ -423,10 +431,12 @@ def run_chunks(fn: Callable[[Chunk], Any], chunks: Sequence[Chunk], *, executor:
 
     running: dict[Any, Chunk] = {}
 
+    task = functools.partial(_evaluate_encoded, fn)
+
     def refill() -> None:
         while todo and failure is None and len(running) < backend.capacity:
             chunk = todo.popleft()
-            running[backend.submit(fn, chunk)] = chunk
+            running[backend.submit(task, chunk)] = chunk
 
     limits = threadpool_limits(limits=1)  # serial and in-process Dask workers
     try:
@@ -446,7 +456,7 @@ def run_chunks(fn: Callable[[Chunk], Any], chunks: Sequence[Chunk], *, executor:
             for chunk, out in finished:
                 if not isinstance(out, BaseException):
                     try:
-                        store.put(chunk.index, encode(out))
+                        store.put(chunk.index, out)
                         bar.update()
                     except Exception as exc:  # noqa: BLE001 - retried, then reported
                         failed(chunk, exc)
