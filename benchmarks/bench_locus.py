@@ -21,7 +21,7 @@ import control
 import numpy as np
 import scipy.optimize
 from timing import best_of as _best_of
-from timing import floor_per_call
+from timing import ratio_to_floor
 
 from arcsec.design.controllers import pd_rolloff_controller
 from arcsec.design.locus import root_locus
@@ -46,8 +46,8 @@ def cases() -> list[dict]:
         L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
         label = f"{L.nstates}-state"
         A_cl = L.A - L.B @ L.C
-        t_ours, ours = _best_of(lambda L=L: root_locus(L, GAINS, max_step_deg=None))
-        t_eig = floor_per_call(lambda a=A_cl: np.linalg.eigvals(a), min(t_ours, 2.0))
+        t_ours, t_eig, ours = ratio_to_floor(lambda L=L: root_locus(L, GAINS, max_step_deg=None),
+                                             lambda a=A_cl: np.linalg.eigvals(a))
         err_ours = _pole_error(L, ours.gains, ours.poles)
         try:
             with warnings.catch_warnings():

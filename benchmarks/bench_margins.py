@@ -10,7 +10,8 @@ refined with plain ``numpy.linalg.solve(jωI - A, B)`` responses (Brent on the
 phase/gain crossing, bounded search on ``|S - 1/2|``). ``loop_margins``
 reports every crossing (the column counts them), the delay margin and Ms/Mt
 on top. Per-design cost is given in units of one ``eigvals`` of the
-closed-loop matrix (target <= 10x). Times: best of three (seven for the floor).
+closed-loop matrix (target <= 10x), timed in alternation with it. Times: best of
+three.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import control
 import numpy as np
 import scipy.optimize
 from timing import best_of as _best_of
-from timing import floor_per_call
+from timing import ratio_to_floor
 
 from arcsec.design.controllers import pd_rolloff_controller
 from arcsec.design.margins import loop_margins
@@ -64,8 +65,8 @@ def cases() -> list[dict]:
         L = pd_rolloff_controller(100.0, 0.5) * benchmark_plant(n_modes)["angle", "torque"]
         label = f"{L.nstates}-state"
         A_cl = control.feedback(L, 1).A
-        t_ours, m = _best_of(lambda L=L: loop_margins(L))
-        t_eig = floor_per_call(lambda a=A_cl: np.linalg.eigvals(a), t_ours)
+        t_ours, t_eig, m = ratio_to_floor(lambda L=L: loop_margins(L),
+                                          lambda a=A_cl: np.linalg.eigvals(a))
         ref = _reference(L, m)
         ours = (f"arcsec GM/PM/DM err {_err(m.gain_margin, ref['gm'])}/"
                 f"{_err(m.phase_margin_deg, ref['pm'])}/{_err(m.disk.alpha, ref['alpha'])}")

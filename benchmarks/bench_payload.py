@@ -19,10 +19,9 @@ from __future__ import annotations
 
 import math
 import tempfile
-import time
 
 import numpy as np
-from timing import best_of, floor_per_call
+from timing import best_of, ratio_to_floor
 
 from arcsec.design.loops import CMG, Gyro, LoopChannel, PointingLoop, close_loop
 from arcsec.plants.ips.gains import table_gains
@@ -45,19 +44,16 @@ def _design_cost_row() -> dict:
     chunks = ps.sweep_chunks(THROUGHPUT)
     n = THROUGHPUT.n_per_option * 3
 
-    def sweep() -> float:
+    def sweep() -> None:
         with tempfile.TemporaryDirectory() as store:
-            start = time.perf_counter()
             run_chunks(evaluate_chunk, chunks, store_dir=store, progress=False,
                        executor="serial")
-            return time.perf_counter() - start
 
     sweep()  # first-call costs (imports, caches)
-    t_serial = sweep()
     iog = OptionModel.load("iog", THROUGHPUT.iog_bandwidth_hz, (0.2, 100.0))
     p = iog.base
     A = close_loop(get_entry("iog").builder(p).to_statespace(), iog.loop(p)).A
-    t_eig = floor_per_call(lambda: np.linalg.eigvals(A), t_serial / n)
+    t_serial, t_eig, _ = ratio_to_floor(sweep, lambda: np.linalg.eigvals(A), repeats=2)
     return {"benchmark": "payload design cost", "case": "one IPS design, one process",
             "arcsec_s": t_serial / n, "baseline": "-", "baseline_s": float("nan"),
             "accuracy": f"{t_serial / n / t_eig:.0f}x one eigvals ({t_eig * 1e3:.2f} ms)",
@@ -114,9 +110,10 @@ def _scaling_rows() -> list[dict]:
         model, joint, f_hz = chain(n_links)
         loop = _chain_loop(model, sa)
         A = close_loop(model.to_statespace(), loop).A
-        t_design, _ = best_of(lambda m=model, lp=loop, j=joint, f=f_hz: design_metrics(
-            m, lp, profile, j, f, (0.2, 100.0)), repeats=1 if n_links > 32 else 2)
-        t_eig = floor_per_call(lambda a=A: np.linalg.eigvals(a), min(t_design, 2.0))
+        t_design, t_eig, _ = ratio_to_floor(
+            lambda m=model, lp=loop, j=joint, f=f_hz: design_metrics(m, lp, profile, j, f,
+                                                                     (0.2, 100.0)),
+            lambda a=A: np.linalg.eigvals(a), repeats=1 if n_links > 32 else 2)
         states.append(A.shape[0])
         costs.append(t_design)
         floors.append(t_eig)
@@ -159,12 +156,12 @@ def _neutral_rows() -> list[dict]:
         plant = model.to_statespace()
         n_free = free_eigenvalue_count(plant, loop)
         family = loop_family(model, CARRIER[option], loop, n_free)
-        t_ours, ours = best_of(lambda f=family: neutral_stiffness(
-            f, lo, hi, n_grid=NEUTRAL_GRID, complete=False))
+        A = family.matrix(1.0)
+        t_ours, t_eig, ours = ratio_to_floor(
+            lambda f=family: neutral_stiffness(f, lo, hi, n_grid=NEUTRAL_GRID, complete=False),
+            lambda a=A: np.linalg.eigvals(a))
         t_old, old = best_of(lambda f=family: imaginary_axis_crossings(
             f.matrix, lo, hi, n_rigid=f.n_rigid, n_grid=NEUTRAL_GRID))
-        A = family.matrix(1.0)
-        t_eig = floor_per_call(lambda a=A: np.linalg.eigvals(a), t_ours)
 
         def abscissa(x, f=family):
             return spectral_abscissa(f.matrix(x), f.n_rigid)

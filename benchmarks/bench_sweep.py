@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import control
 import numpy as np
-from timing import best_of, floor_per_call
+from timing import best_of, ratio_to_floor
 
 from arcsec.design.loops import close_loop, closed_loop_matrices
 from arcsec.design.timeresponse import simulate_profile
@@ -64,11 +64,11 @@ def _baseline(sa, p, plant, los, t, u):
 
 def cases() -> list[dict]:
     sa, p, plant, los = _setup()
-    t_ours, (peaks, stable, last) = best_of(lambda: _ours(sa, p, plant, los), repeats=2)
+    cl = close_loop(plant, gimbal_loop(p, 2.0, sa))
+    t_ours, t_eig, (peaks, stable, last) = ratio_to_floor(
+        lambda: _ours(sa, p, plant, los), lambda: np.linalg.eigvals(cl.A), repeats=2)
     t_base, (base_peaks, base_stable) = best_of(
         lambda: _baseline(sa, p, plant, los, last.t, last.u), repeats=2)
-    cl = close_loop(plant, gimbal_loop(p, 2.0, sa))
-    t_eig = floor_per_call(lambda: np.linalg.eigvals(cl.A), t_ours / BANDWIDTHS_HZ.size)
     return [{
         "benchmark": "design sweep",
         "case": "100 IOG designs, 20 s at 200 Hz",

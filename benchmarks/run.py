@@ -8,11 +8,11 @@ compare against), ``baseline_s`` (its wall time, s, or NaN when it fails),
 
 A row may also carry ``eig_ratio``: its cost as a multiple of one
 ``numpy.linalg.eigvals`` of the same closed loop, timed in the same process
-(``eig_s`` is that floor, s, timed over stretches as long as the operation,
-:func:`timing.floor_per_call`), and ``target`` (the ratio aimed at). These are
-printed as a second table. Everything is also written to ``out/bench.json``
-(rows, the machine's load average and the thread settings), so ratios can be
-compared across commits.
+(``eig_s`` is that floor, s, timed over stretches as long as the operation and
+in alternation with it, :func:`timing.ratio_to_floor`), and ``target`` (the
+ratio aimed at). These are printed as a second table. Everything is also
+written to ``out/bench.json`` (rows, the machine's load average and the thread
+settings), so ratios can be compared across commits.
 """
 
 from __future__ import annotations

@@ -2,9 +2,11 @@
 
 On a shared machine a short call (one ``eigvals``, under a millisecond) is far
 more likely to land in a quiet moment than a long one, so a best-of floor of
-single calls is biased low against a best-of operation. :func:`floor_per_call`
+single calls is biased low against a best-of operation. :func:`ratio_to_floor`
 therefore times the floor over stretches about as long as the operation it is
-compared with, so both see the same load.
+compared with, so both see the same load; and since the speed of this VM drifts
+by up to 1.6x over minutes (other tenants), it times the operation and those
+floor stretches in alternation, so a slow spell hits both rather than one.
 """
 
 from __future__ import annotations
@@ -23,16 +25,41 @@ def best_of(fn, repeats: int = 3):
     return best, out
 
 
-def floor_per_call(fn, match_s: float, repeats: int = 3) -> float:
-    """Best per-call time (s) of ``fn`` run in batches lasting about ``match_s`` seconds."""
-    single, _ = best_of(fn, repeats=3)
-    calls = max(1, round(match_s / max(single, 1e-9)))
+def ratio_to_floor(fn, floor_fn, repeats: int = 3, cap_s: float = 2.0):
+    """Best times of ``fn`` and of the floor, measured in alternation.
+
+    Parameters
+    ----------
+    fn : callable
+        The operation.
+    floor_fn : callable
+        One floor call (e.g. one ``eigvals``), timed in batches about as long as ``fn``
+        (at most ``cap_s`` s).
+    repeats : int, optional
+        Rounds of (``fn``, floor batch).
+    cap_s : float, optional
+        Longest floor batch (s).
+
+    Returns
+    -------
+    tuple
+        ``(best time of fn (s), best floor time per call (s), last result of fn)``.
+    """
+    single, _ = best_of(floor_fn, repeats=3)
+    t0 = time.perf_counter()
+    out = fn()
+    calls = max(1, round(min(time.perf_counter() - t0, cap_s) / max(single, 1e-9)))
 
     def batch():
         for _ in range(calls):
-            fn()
+            floor_fn()
 
-    return best_of(batch, repeats)[0] / calls
+    best_fn, best_floor = float("inf"), float("inf")
+    for _ in range(repeats):
+        t, out = best_of(fn, 1)
+        best_fn = min(best_fn, t)
+        best_floor = min(best_floor, best_of(batch, 1)[0] / calls)
+    return best_fn, best_floor, out
 
 
 #: Dask settings for CPU-bound chunks (each also an environment variable, e.g.
