@@ -97,7 +97,8 @@ def _block_diagonalize(T: np.ndarray):
     lam = np.diag(T)
     eps = np.finfo(float).eps
     divisor = np.maximum(eps * (np.abs(lam.real) + np.abs(lam.imag)), np.finfo(float).tiny / eps)
-    close = np.abs(lam[:, None] - lam[None, :]) < divisor[None, :]  # ztrevc's replaced divisors
+    gap = lam[:, None] - lam[None, :]
+    close = np.abs(gap.real) + np.abs(gap.imag) < divisor[None, :]  # divisors ztrevc replaced
     replaced = np.triu(close, 1)  # entries of Y computed with a replaced divisor
     ends = np.arange(1, n + 1)  # ends[k]: end (exclusive) of the block holding row k
     while True:
