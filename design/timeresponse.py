@@ -195,16 +195,9 @@ def foh_discretise(sys, h: float) -> FohDiscretisation:
                              gamma1=gamma1)
 
 
-@dataclass(frozen=True, eq=False)
-class _Steps:
-    """Distinct step sizes ``h`` (s) and, per step, the index of its size in ``h``."""
-
-    h: np.ndarray
-    group: np.ndarray
-
-
-def _group_steps(t: np.ndarray) -> _Steps:
-    """Group ``diff(t)`` into sizes equal to within the rounding of the time stamps."""
+def _group_steps(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``diff(t)`` grouped into sizes equal to within the rounding of the time stamps:
+    the distinct sizes (s) and, per step, the index of its size among them."""
     h = np.diff(t)
     quantum = 64 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(t))))
     rounded = np.round(h / quantum)
@@ -219,14 +212,14 @@ def _group_steps(t: np.ndarray) -> _Steps:
         group = np.searchsorted(keys, rounded)
     sizes = np.bincount(group, weights=h) / np.bincount(group)
     sizes[keys == 0] = 0.0
-    return _Steps(h=sizes, group=group.ravel())
+    return sizes, group.ravel()
 
 
 @dataclass(frozen=True, eq=False)
 class _Drive:
     """One simulation's input, step by step, as every propagation reads it.
 
-    ``h`` are the distinct step sizes (s, :class:`_Steps`); ``pairs`` the inputs
+    ``h`` are the distinct step sizes (s, :func:`_group_steps`); ``pairs`` the inputs
     ``[u[k], u[k+1]]`` of every step k, shape (N-1, 2m), which multiply ``[Gamma0,
     Gamma1]``; ``runs`` the maximal stretches ``(first, end, size index, forced)``
     of steps of one size that all have input (``forced``) or none.
@@ -242,15 +235,16 @@ class _Drive:
         return self.pairs.shape[0] + 1
 
 
-def _drive(steps: _Steps, u: np.ndarray) -> _Drive:
-    """The :class:`_Drive` of the inputs ``u`` (N, m) on the steps ``steps``."""
+def _drive(t: np.ndarray, u: np.ndarray) -> _Drive:
+    """The :class:`_Drive` of the inputs ``u`` (N, m) at the times ``t`` (N,) (s)."""
+    h, group = _group_steps(t)
     nonzero = np.zeros(u.shape[0], dtype=bool)
     for column in u.T:  # column by column: numpy's any(axis=1) is slow on few columns
         nonzero |= column != 0
     forced = nonzero[:-1] | nonzero[1:]
     runs = [(first, end, label // 2, bool(label % 2))
-            for first, end, label in _runs(2 * steps.group + forced)]
-    return _Drive(h=steps.h, pairs=np.hstack([u[:-1], u[1:]]), runs=runs)
+            for first, end, label in _runs(2 * group + forced)]
+    return _Drive(h=h, pairs=np.hstack([u[:-1], u[1:]]), runs=runs)
 
 
 def _complex_times_real(a: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -830,7 +824,7 @@ def _response(sys: tuple, t: np.ndarray, u: np.ndarray, x0: np.ndarray, return_s
     the matrices ``(A, B, C, D)``, times (N,), inputs (N, m) and the initial state."""
     A, B, C, D = sys
     n = A.shape[0]
-    drive = _drive(_group_steps(t), u)
+    drive = _drive(t, u)
     span = float(t[-1] - t[0])
     if method == "modal" and n == 0:
         raise ValueError("method='modal' needs at least one state; use method='sequential'")
