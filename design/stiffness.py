@@ -12,10 +12,11 @@ find the *neutral-stability stiffness*, the smallest ``p`` above which the
 loop stays stable over the whole range examined:
 
 * :func:`neutral_stiffness`: the imaginary-axis crossings of the closed-loop
-  eigenvalues, bracketed on a batched grid of the deflated family and solved
-  directly by Newton on the critical eigenvalue (its exact slope from the
-  left and right eigenvectors), which is followed from step to step by
-  Rayleigh-quotient iteration (LU solves, no eigenvalue problem);
+  eigenvalues, bracketed on a batched grid of the deflated family (the dips
+  of the eigenvalues' real parts between grid points probed for narrow islands of
+  instability) and solved directly by Newton on the critical eigenvalue (its
+  exact slope from the left and right eigenvectors), which is followed from step
+  to step by Rayleigh-quotient iteration (LU solves, no eigenvalue problem);
 * :func:`sweep_and_bisect`: the robust baseline, a monotone-threshold search on
   any scalar metric (spectral abscissa, peak pointing error, ...) that also
   yields the trade table;
@@ -59,6 +60,10 @@ _TRACKING_STEPS = 4
 _SAME_EIGENVALUE = 1e-6
 #: Grid points per batched eigenvalue call when walking down from the top of the range.
 _DESCENT_BATCH = 6
+#: Successive parabolic steps at most when the dip of an eigenvalue's real part is probed,
+#: and the move (in units of a quarter of the smaller sample spacing, log p) that ends one.
+_DIP_STEPS = 4
+_DIP_XTOL = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -393,7 +398,8 @@ def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> A
     slope. λ is the rightmost eigenvalue at the unstable end of the bracket and is
     followed from factor to factor by :meth:`_Abscissa.eigenvalue_near` (LU solves, no
     eigenvalue problem); steps stay inside the shrinking bracket (else bisection
-    in log p) and stop below 1e-13 relative or once ``Re λ`` is at rounding level.
+    in log p) and stop below 1e-13 relative or, once ``Re λ`` is at rounding level,
+    after one more step.
     One eigenvalue problem at the solution confirms that λ is the rightmost
     eigenvalue there; if it is not (two eigenvalues crossing within one grid step),
     :func:`_abscissa_crossing` solves on the abscissa itself.
@@ -409,10 +415,11 @@ def _axis_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) -> A
             unstable = p
         else:
             stable = p
-        if abs(crit.real) <= noise:
-            break
         step = crit.real / slope.real if slope.real != 0 else math.inf
         lo, hi = sorted((unstable, stable))
+        if abs(crit.real) <= noise:  # at rounding level: one last step, no more solves
+            p = p - step if lo < p - step < hi else p
+            break
         new = p - step if lo < p - step < hi else math.sqrt(lo * hi) if lo > 0 else 0.5 * (lo + hi)
         if abs(new - p) <= _NEWTON_RTOL * p:
             break
@@ -445,15 +452,113 @@ def _abscissa_crossing(ev: _Abscissa, a: float, b: float, fa: float, fb: float) 
     return AxisCrossing(float(p), abs(crit.imag), "stabilising" if fa >= 0 else "destabilising")
 
 
+class _Samples:
+    """Evaluated stiffness factors of one :func:`neutral_stiffness` call, kept sorted.
+
+    Per factor (dimensionless): the spectral abscissa (1/s), the largest
+    eigenvalue modulus (1/s, the scale of :func:`design.locus._sign_changes`) and
+    the flexible eigenvalues with ``Im >= 0`` (1/s), which :func:`_probe_dips` follows.
+    """
+
+    def __init__(self, ev: _Abscissa):
+        self.ev = ev
+        self.p, self.value, self.size, self.upper = [], [], [], []
+
+    def add(self, ps) -> list[tuple[float, np.ndarray]]:
+        """Evaluate the factors ``ps`` (one batched eigenvalue call) and insert them.
+
+        Returns the abscissa (1/s) and the eigenvalues with ``Im >= 0`` (1/s) of each,
+        in the order of ``ps``.
+        """
+        out = []
+        for p, lam in zip(ps, self.ev.eigs(np.asarray(ps, dtype=float)), strict=True):
+            i = int(np.searchsorted(self.p, p))
+            value, upper = float(lam.real.max(initial=-np.inf)), lam[lam.imag >= 0]
+            self.p.insert(i, float(p))
+            self.value.insert(i, value)
+            self.size.insert(i, float(np.abs(lam).max(initial=0.0)))
+            self.upper.insert(i, upper)
+            out.append((value, upper))
+        return out
+
+    def unstable(self, lo: float = 0.0) -> bool:
+        """Whether a sample at a factor >= ``lo`` is unstable (abscissa >= 0)."""
+        return any(v >= 0 for p, v in zip(self.p, self.value, strict=True) if p >= lo)
+
+
+def _nearest(mu: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """For each eigenvalue of ``mu`` (1/s), the nearest of ``lam``."""
+    return lam[np.argmin(np.abs(lam[:, None] - mu[None, :]), axis=0)]
+
+
+def _probe_dips(samples: _Samples, centres) -> None:
+    """Look for instability islands narrower than the sample spacing around ``centres``.
+
+    A closed-loop eigenvalue can cross into the right half-plane and back
+    between two stable samples (an interface mode whose damping dips where it
+    couples with the loop). Around each stable sample k of ``centres`` whose
+    neighbours are evaluated and stable, every eigenvalue μ (``Im >= 0``) is
+    followed to its nearest eigenvalue at k-1 and k+1, and a parabola in log p is
+    fitted to the three real parts. Where it has a maximum inside the triplet
+    and that maximum, raised by its own height above ``Re μ``, reaches the axis,
+    the maximum is searched by successive parabolic interpolation on that
+    eigenvalue (followed by nearest neighbour, keeping the three highest points),
+    at most :data:`_DIP_STEPS` steps, all probes of one step in one batched
+    eigenvalue call. Every probe becomes a sample; an unstable one stops that
+    search (the sign change is then solved as any other). Islands with no such
+    sampled trace stay undetected.
+    """
+    x = np.log(samples.p)
+    searches = []  # [3 points (log p, Re) by log p, followed eigenvalue, next log p, scale]
+    for k in centres:
+        if not (0 < k < len(x) - 1) or max(samples.value[k - 1:k + 2]) >= 0:
+            continue
+        mu = samples.upper[k]
+        fm, f0, fp = (_nearest(mu, samples.upper[k + d]).real for d in (-1, 0, 1))
+        h_lo, h_hi = x[k] - x[k - 1], x[k + 1] - x[k]
+        # Parabola through (-h_lo, fm), (0, f0), (h_hi, fp): f0 + b t + a t^2.
+        slope_lo, slope_hi = (f0 - fm) / h_lo, (fp - f0) / h_hi
+        a = (slope_hi - slope_lo) / (h_lo + h_hi)
+        b = slope_lo + a * h_lo
+        with np.errstate(divide="ignore", invalid="ignore"):  # a = 0: no maximum
+            t = np.where(a < 0, -b / (2 * a), np.nan)
+            top = f0 - b * b / (4 * a)
+            suspect = (a < 0) & (-h_lo < t) & (t < h_hi) & (top + np.abs(top - f0) >= 0)
+        for j in np.flatnonzero(suspect):
+            points = [(x[k - 1], fm[j]), (x[k], f0[j]), (x[k + 1], fp[j])]
+            searches.append([points, mu[j], x[k] + t[j], 0.25 * min(h_lo, h_hi)])
+    for _ in range(_DIP_STEPS):
+        if not searches:
+            return
+        active = []
+        probed = samples.add(np.exp([s[2] for s in searches]))
+        for s, (value, upper) in zip(searches, probed, strict=True):
+            if value >= 0:
+                continue
+            points, mu, xs, _ = s
+            mu = _nearest(np.array([mu]), upper)[0]
+            points = sorted(sorted(points + [(xs, mu.real)], key=lambda q: -q[1])[:3])
+            (x0, y0), (x1, y1), (x2, y2) = points
+            den = (x1 - x0) * (y1 - y2) - (x1 - x2) * (y1 - y0)
+            if den == 0:
+                continue
+            new = x1 - 0.5 * ((x1 - x0) ** 2 * (y1 - y2) - (x1 - x2) ** 2 * (y1 - y0)) / den
+            if x0 < new < x2 and abs(new - xs) > _DIP_XTOL * s[3]:
+                active.append([points, mu, new, s[3]])
+        searches = active
+
+
 def neutral_stiffness(family: StiffnessFamily | CallableFamily, p_lo: float, p_hi: float, *,
                       n_grid: int = 60, decay: float = 0.0,
                       complete: bool = True) -> NeutralStiffness:
     """Neutral-stability (or decay-rate ``decay``, 1/s) stiffness factor in ``[p_lo, p_hi]``.
 
     The spectral abscissa is sampled on a geometric grid (batched eigenvalue
-    problems of the deflated family) and every sign change is solved directly by
+    problems of the deflated family), the dips of the eigenvalues' real parts
+    between stable grid points are probed for narrow islands of instability
+    (:func:`_probe_dips`), and every sign change is solved directly by
     :func:`_axis_crossing` (Newton on the critical eigenvalue, to 1e-13 relative).
-    Islands of instability narrower than one grid step can be missed.
+    An island whose eigenvalue leaves no dip on the samples can be missed.
 
     Parameters
     ----------
@@ -467,8 +572,9 @@ def neutral_stiffness(family: StiffnessFamily | CallableFamily, p_lo: float, p_h
         Required decay rate (1/s); needs a :class:`StiffnessFamily` (it is deflated and
         shifted).
     complete : bool, optional
-        False walks the grid down from ``p_hi`` in batches and stops at the first
-        unstable point: only the topmost crossing, which decides ``factor``, is solved.
+        False walks the grid down from ``p_hi`` in batches (each followed by its dip
+        probes) and stops at the first unstable sample: only the topmost crossing,
+        which decides ``factor``, is solved.
 
     Returns
     -------
@@ -484,23 +590,26 @@ def neutral_stiffness(family: StiffnessFamily | CallableFamily, p_lo: float, p_h
     start = time.perf_counter()
     ev = _Abscissa(family, decay)
     grid = np.geomspace(p_lo, p_hi, n_grid)
-    values = np.full(n_grid, np.nan)
-    sizes = np.full(n_grid, np.nan)
+    samples = _Samples(ev)
     batch = n_grid if complete else _DESCENT_BATCH
     hi = n_grid
     while hi > 0:
         lo = max(0, hi - batch)
-        for i, lam in zip(range(lo, hi), ev.eigs(grid[lo:hi]), strict=True):
-            values[i] = lam.real.max(initial=-np.inf)
-            sizes[i] = np.abs(lam).max(initial=0.0)
-        if values[-1] >= 0 or (not complete and np.any(values[lo:hi] >= 0)):
+        samples.add(grid[lo:hi])
+        if samples.value[-1] >= 0:
+            break
+        # Centres whose triplet is complete now: the new points and the lowest old one.
+        first = samples.p.index(float(grid[lo]))
+        last = samples.p.index(float(grid[hi])) if hi < n_grid else len(samples.p) - 1
+        _probe_dips(samples, range(first + (lo > 0), last + 1))
+        if not complete and samples.unstable(grid[lo]):
             break
         hi = lo
-    first = int(np.flatnonzero(~np.isnan(values))[0])
-    flips = first + np.flatnonzero(_sign_changes(values[first:], sizes[first:]))
+    p, values = np.array(samples.p), np.array(samples.value)
+    flips = np.flatnonzero(_sign_changes(values, np.array(samples.size)))
     if not complete:
         flips = flips[-1:]
-    crossings = tuple(_axis_crossing(ev, grid[i], grid[i + 1], values[i], values[i + 1])
+    crossings = tuple(_axis_crossing(ev, p[i], p[i + 1], values[i], values[i + 1])
                       for i in flips)
     if values[-1] >= 0:
         factor = math.inf

@@ -149,3 +149,37 @@ def test_loop_family_equals_the_loop_closed_around_the_scaled_model(option):
     for p in (0.0, 0.37, 1.0, 4.0, 250.0):
         ref = closed_loop_matrices(model.scaled(CARRIER[option], p).to_statespace(), loop)[0]
         assert np.max(np.abs(family.matrix(p) - ref)) <= 1e-12 * np.abs(ref).max()
+
+
+def payload_design(option: str, index: int):
+    """Stiffness family and factor range of payload ``index`` of ``option`` in the sweep."""
+    from arcsec.design.loops import free_eigenvalue_count
+    from arcsec.plants.ips.payload_family import Payload
+    from arcsec.studies.ips import payload_sensitivity as ps
+
+    chunks = ps.sweep_chunks(ps.Config())
+    om, row = next((c.work.model, c.work.values[index - c.work.start]) for c in chunks
+                   if c.work.model.option == option
+                   and c.work.start <= index < c.work.start + len(c.work.values))
+    payload = Payload.from_row(row)
+    p = om.base.with_overrides(om.overrides(payload), origin="payload")
+    model, loop = get_entry(om.option).builder(p), om.loop(p)
+    family = loop_family(model, CARRIER[om.option], loop,
+                         free_eigenvalue_count(model.to_statespace(), loop))
+    lo, hi = ((f / payload.interface_hz) ** 2 for f in om.neutral_range_hz)
+    return family, lo, hi
+
+
+@pytest.mark.parametrize("complete", [True, False])
+def test_an_island_between_two_grid_points_is_found(complete):
+    """SEPB payload 81 of the payload sweep is unstable for interface stiffness factors
+    13.14..14.05 only, inside one step of the 30-point grid (ratio 1.53), so no grid
+    point sees it; the dip probes find it, and the factor equals a 400-point scan
+    refined by bisection."""
+    family, lo, hi = payload_design("sepb", 81)
+    ns = neutral_stiffness(family, lo, hi, n_grid=30, complete=complete)
+    assert ns.factor == pytest.approx(fine_bisection(family, lo, hi), rel=1e-11)
+    if complete:
+        (enter, leave), grid = ns.crossings[-2:], np.geomspace(lo, hi, 30)
+        assert (enter.direction, leave.direction) == ("destabilising", "stabilising")
+        assert np.searchsorted(grid, enter.parameter) == np.searchsorted(grid, leave.parameter)
