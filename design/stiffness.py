@@ -491,6 +491,24 @@ def _nearest(mu: np.ndarray, lam: np.ndarray) -> np.ndarray:
     return lam[np.argmin(np.abs(lam[:, None] - mu[None, :]), axis=0)]
 
 
+def _parabola(x0, x1, x2, y0, y1, y2):
+    """Maximum of the parabola through ``(x_i, y_i)``, ``x0 < x1 < x2`` (arrays of y allowed).
+
+    Returns the vertex abscissa, the vertex value and whether the vertex is a
+    maximum inside ``(x0, x2)`` that is *suspect*: raised by its own height above the
+    middle point, it reaches 0 (``2 top - y1 >= 0``).
+    """
+    h0, h1 = x1 - x0, x2 - x1
+    slope0, slope1 = (y1 - y0) / h0, (y2 - y1) / h1
+    a = (slope1 - slope0) / (h0 + h1)  # y = y1 + b (x - x1) + a (x - x1)^2
+    b = slope0 + a * h0
+    with np.errstate(divide="ignore", invalid="ignore"):  # a = 0: no maximum
+        t = np.where(a < 0, -b / (2 * a), np.nan)
+        top = y1 - b * b / (4 * a)
+        suspect = (a < 0) & (-h0 < t) & (t < h1) & (2 * top >= y1)
+    return x1 + t, top, suspect
+
+
 def _probe_dips(samples: _Samples, centres) -> None:
     """Look for instability islands narrower than the sample spacing around ``centres``.
 
@@ -499,14 +517,13 @@ def _probe_dips(samples: _Samples, centres) -> None:
     couples with the loop). Around each stable sample k of ``centres`` whose
     neighbours are evaluated and stable, every eigenvalue μ (``Im >= 0``) is
     followed to its nearest eigenvalue at k-1 and k+1, and a parabola in log p is
-    fitted to the three real parts. Where it has a maximum inside the triplet
-    and that maximum, raised by its own height above ``Re μ``, reaches the axis,
+    fitted to the three real parts. Where its maximum is suspect (:func:`_parabola`),
     the maximum is searched by successive parabolic interpolation on that
-    eigenvalue (followed by nearest neighbour, keeping the three highest points),
-    at most :data:`_DIP_STEPS` steps, all probes of one step in one batched
-    eigenvalue call. Every probe becomes a sample; an unstable one stops that
-    search (the sign change is then solved as any other). Islands with no such
-    sampled trace stay undetected.
+    eigenvalue (followed by nearest neighbour, keeping the three highest points)
+    for as long as the parabola stays suspect, at most :data:`_DIP_STEPS` steps, all
+    probes of one step in one batched eigenvalue call. Every probe becomes a
+    sample; an unstable one ends its search (the sign change is then solved as any
+    other). Islands with no such sampled trace stay undetected.
     """
     x = np.log(samples.p)
     searches = []  # [3 points (log p, Re) by log p, followed eigenvalue, next log p, scale]
@@ -515,36 +532,25 @@ def _probe_dips(samples: _Samples, centres) -> None:
             continue
         mu = samples.upper[k]
         fm, f0, fp = (_nearest(mu, samples.upper[k + d]).real for d in (-1, 0, 1))
-        h_lo, h_hi = x[k] - x[k - 1], x[k + 1] - x[k]
-        # Parabola through (-h_lo, fm), (0, f0), (h_hi, fp): f0 + b t + a t^2.
-        slope_lo, slope_hi = (f0 - fm) / h_lo, (fp - f0) / h_hi
-        a = (slope_hi - slope_lo) / (h_lo + h_hi)
-        b = slope_lo + a * h_lo
-        with np.errstate(divide="ignore", invalid="ignore"):  # a = 0: no maximum
-            t = np.where(a < 0, -b / (2 * a), np.nan)
-            top = f0 - b * b / (4 * a)
-            suspect = (a < 0) & (-h_lo < t) & (t < h_hi) & (top + np.abs(top - f0) >= 0)
+        vertex, _, suspect = _parabola(x[k - 1], x[k], x[k + 1], fm, f0, fp)
+        scale = 0.25 * min(x[k] - x[k - 1], x[k + 1] - x[k])
         for j in np.flatnonzero(suspect):
             points = [(x[k - 1], fm[j]), (x[k], f0[j]), (x[k + 1], fp[j])]
-            searches.append([points, mu[j], x[k] + t[j], 0.25 * min(h_lo, h_hi)])
+            searches.append([points, mu[j], vertex[j], scale])
     for _ in range(_DIP_STEPS):
         if not searches:
             return
         active = []
         probed = samples.add(np.exp([s[2] for s in searches]))
-        for s, (value, upper) in zip(searches, probed, strict=True):
+        for (points, mu, xs, scale), (value, upper) in zip(searches, probed, strict=True):
             if value >= 0:
                 continue
-            points, mu, xs, _ = s
             mu = _nearest(np.array([mu]), upper)[0]
             points = sorted(sorted(points + [(xs, mu.real)], key=lambda q: -q[1])[:3])
             (x0, y0), (x1, y1), (x2, y2) = points
-            den = (x1 - x0) * (y1 - y2) - (x1 - x2) * (y1 - y0)
-            if den == 0:
-                continue
-            new = x1 - 0.5 * ((x1 - x0) ** 2 * (y1 - y2) - (x1 - x2) ** 2 * (y1 - y0)) / den
-            if x0 < new < x2 and abs(new - xs) > _DIP_XTOL * s[3]:
-                active.append([points, mu, new, s[3]])
+            vertex, _, suspect = _parabola(x0, x1, x2, y0, y1, y2)
+            if suspect and abs(vertex - xs) > _DIP_XTOL * scale:
+                active.append([points, mu, float(vertex), scale])
         searches = active
 
 

@@ -183,3 +183,21 @@ def test_an_island_between_two_grid_points_is_found(complete):
         (enter, leave), grid = ns.crossings[-2:], np.geomspace(lo, hi, 30)
         assert (enter.direction, leave.direction) == ("destabilising", "stabilising")
         assert np.searchsorted(grid, enter.parameter) == np.searchsorted(grid, leave.parameter)
+
+
+def test_parabola_vertex_equals_a_polynomial_fit():
+    from arcsec.design.stiffness import _parabola
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        x = np.sort(rng.uniform(-2, 2, 3))
+        y = rng.standard_normal(3)
+        vertex, top, suspect = _parabola(*x, *y)
+        c2, c1, c0 = np.polyfit(x, y, 2)
+        if c2 > 0:  # a minimum: no vertex reported
+            assert math.isnan(vertex) and not suspect
+            continue
+        ref_vertex = -c1 / (2 * c2)
+        assert vertex == pytest.approx(ref_vertex, rel=1e-9, abs=1e-12)
+        assert top == pytest.approx(np.polyval([c2, c1, c0], ref_vertex), rel=1e-9, abs=1e-12)
+        assert suspect == bool(x[0] < ref_vertex < x[2] and 2 * top >= y[1])
