@@ -36,6 +36,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.balance import balance
 from arcsec.design.schur import reorder_schur, schur_eigenvalues
 
 
@@ -56,23 +57,6 @@ class StateSpaceParts:
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
-
-
-def balancing_scale(A: np.ndarray) -> np.ndarray:
-    """Diagonal similarity ``S`` (as a vector) that balances ``A``: use ``S^-1 A S``.
-
-    Parameters
-    ----------
-    A : numpy.ndarray
-        State matrix, 1/s (n x n).
-
-    Returns
-    -------
-    numpy.ndarray
-        The diagonal of ``S`` (n,), powers of 2 (dimensionless).
-    """
-    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    return scale
 
 
 def flexible_schur(A: np.ndarray, n_rigid: int) -> tuple[np.ndarray, np.ndarray, int]:
@@ -149,8 +133,8 @@ def split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray,
     rigid : StateSpaceParts
         The ``n_rigid`` free states.
     """
-    scale = balancing_scale(A)
-    T, Z, m = flexible_schur(A * scale[None, :] / scale[:, None], n_rigid)
+    Ab, scale = balance(A)
+    T, Z, m = flexible_schur(Ab, n_rigid)
     Y = scipy.linalg.solve_sylvester(T[:m, :m], -T[m:, m:], -T[:m, m:])
     Bz, Cz = Z.T @ (B / scale[:, None]), (C * scale[None, :]) @ Z
     flexible = StateSpaceParts(T[:m, :m], Bz[:m] - Y @ Bz[m:], Cz[:, :m])
@@ -293,8 +277,7 @@ def flexible_certificate(A: np.ndarray, n_rigid: int, decay: float = 0.0, *,
     LyapunovCertificate
         The certificate of the flexible part.
     """
-    scale = balancing_scale(A)
-    T, _, m = flexible_schur(A * scale[None, :] / scale[:, None], n_rigid)
+    T, _, m = flexible_schur(balance(A)[0], n_rigid)
     flexible = T[:m, :m]
     return lyapunov_certificate(modal_form(flexible)[0].A if modal else flexible, decay)
 

@@ -36,6 +36,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.balance import balance
 from arcsec.design.lapack import trevc
 from arcsec.design.lti import rigid_tolerance, siso_abcd
 from arcsec.design.schur import complex_schur
@@ -181,8 +182,8 @@ class SisoResponse:
 
     def __init__(self, sys):
         A, B, C, D = siso_abcd(sys, "SisoResponse")
-        _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-        T, Z = complex_schur(A * scale[None, :] / scale[:, None])
+        Ab, scale = balance(A)
+        T, Z = complex_schur(Ab)
         starts, Y = _block_diagonalize(T)
         if np.diff(starts).max(initial=0) > _LARGE_BLOCK:
             T, Z, starts, Y = _by_modulus(T, Z, starts, Y)

@@ -22,6 +22,7 @@ import ctypes
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.balance import balance
 from arcsec.design.lapack import routine
 
 _INT = ctypes.POINTER(ctypes.c_int)
@@ -72,8 +73,7 @@ class RankOneFamily:
         A0 = np.asarray(A0, dtype=float)
         b, c = (np.asarray(v, dtype=float).ravel() for v in (b, c))
         n = A0.shape[0]
-        _, (scale, _) = scipy.linalg.matrix_balance(A0, permute=False, separate=True)
-        Ab = A0 * scale[None, :] / scale[:, None]
+        Ab, scale = balance(A0)
         bb, cb = b / scale, c * scale
         # Householder P = I - 2 v v^T/(v^T v) with P bb = beta e_1.
         norm = float(np.linalg.norm(bb))

@@ -72,6 +72,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
+from arcsec.design.balance import balance
 from arcsec.design.loops import PointingLoop, _wiring  # _wiring: the loop equations' matrices
 from arcsec.design.lti import rigid_tolerance
 from arcsec.design.schur import ordered_schur
@@ -236,7 +237,7 @@ def split_origin(A: np.ndarray) -> OriginSplit:
         ``T``, ``T^-1`` and the two diagonal blocks.
     """
     n = A.shape[0]
-    Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    Ab, scale = balance(A)
     tol = rigid_tolerance(Ab)
     S, Z, nf = ordered_schur(Ab, lambda lam: np.abs(lam) < tol)
     X = scipy.linalg.solve_sylvester(S[:nf, :nf], -S[nf:, nf:], -S[:nf, nf:])

@@ -58,6 +58,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from arcsec.design.balance import balance
 from arcsec.design.loops import PointingLoop, free_eigenvalue_count, rate_position_integral, series
 from arcsec.design.lti import abcd, flexible_eigenvalues, rigid_tolerance
 from arcsec.design.margins import LoopMargins, loop_margins
@@ -413,7 +414,7 @@ class SampledLoop:
         float
             The tolerance (dimensionless).
         """
-        Ab, _ = scipy.linalg.matrix_balance(self.A, permute=False, separate=True)
+        Ab, _ = balance(self.A)
         return rigid_tolerance(Ab - np.eye(self.A.shape[0]))
 
     def stability(self) -> SampledStability:
@@ -506,7 +507,7 @@ def _w_plane(A, B, C, D, period_s: float) -> tuple:
     ``A`` is balanced first (a diagonal similarity); it must have no eigenvalue
     at ``z = -1`` (a mode exactly at the Nyquist frequency).
     """
-    A, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    A, scale = balance(A)
     B, C = B / scale[:, None], C * scale[None, :]
     n = A.shape[0]
     if np.min(np.abs(np.linalg.eigvals(A) + 1.0), initial=np.inf) < 1e-9:
@@ -948,7 +949,7 @@ def quantisation_noise(sampled: SampledLoop, gyro_step_rad: float, torque_step_n
                              "see: their variance grows without bound")
         power = F @ power
     # the rest, balanced by a diagonal similarity (states mix rad, N*m and law integrals)
-    R, (bal, _) = scipy.linalg.matrix_balance(R, permute=False, separate=True)
+    R, bal = balance(R)
     Br, Hr = (Lr @ B) / bal[:, None], (H @ Tr) * bal[None, None, :]
     P = scipy.linalg.solve_discrete_lyapunov(R, Br @ var @ Br.T)
     V = np.mean(Hr @ P @ Hr.transpose(0, 2, 1) + J @ var @ J.transpose(0, 2, 1), axis=0)

@@ -44,7 +44,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 import scipy.linalg
 
-from arcsec.design.certificates import balancing_scale, flexible_schur
+from arcsec.design.balance import balance
+from arcsec.design.certificates import flexible_schur
 from arcsec.design.locus import AxisCrossing, _sign_changes
 from arcsec.design.loops import closed_loop_matrices
 from arcsec.design.lti import flexible_eigenvalues, spectral_abscissa
@@ -145,9 +146,8 @@ class StiffnessFamily:
         """
         if self.n_rigid == 0:
             return self
-        scale = balancing_scale(self.matrix(p_ref))
-        _, Z, m = flexible_schur(self.matrix(p_ref) * scale[None, :] / scale[:, None],
-                                 self.n_rigid)
+        Ab, scale = balance(self.matrix(p_ref))
+        _, Z, m = flexible_schur(Ab, self.n_rigid)
         Z = Z[:, :m]
         parts = []
         for M in (self.A0, self.A1, self.A_half):

@@ -60,6 +60,7 @@ from typing import Protocol
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.balance import balance
 from arcsec.design.lti import abcd
 from arcsec.design.schur import ordered_schur, schur_eigenvectors
 
@@ -329,7 +330,8 @@ def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np
     n_steps : int
         Number of steps of the run.
     balanced : (numpy.ndarray, numpy.ndarray), optional
-        ``A`` balanced, as :func:`_balance` returns it, when the caller has it already.
+        ``A`` balanced, as :func:`design.balance.balance` returns it, when the caller has
+        it already.
 
     Returns
     -------
@@ -339,7 +341,7 @@ def modal_error_bound(basis: _ModalBasis, A: np.ndarray, C: np.ndarray, zmax: np
     eps = np.finfo(float).eps
     if not np.isfinite(basis.cond):
         return np.inf
-    Ab, scale = _balance(A) if balanced is None else balanced
+    Ab, scale = balance(A) if balanced is None else balanced
     kappa = (np.linalg.norm(basis.v / scale[:, None], axis=0)
              * np.linalg.norm(basis.w * scale[None, :], axis=1))
     out = np.linalg.norm(C @ basis.v, axis=0) * basis.weight * zmax
@@ -532,7 +534,7 @@ def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray,
     ``A``'s own eigenvector matrix worse conditioned than :data:`MODAL_COND_LIMIT`.
 
     ``balanced`` is ``(Ab, scale)``: ``A`` balanced by a diagonal similarity
-    (:func:`_balance`), which keeps the rest block's eigenvectors well
+    (:func:`design.balance.balance`), which keeps the rest block's eigenvectors well
     conditioned when states of very different scale (m, rad, controller
     integrals) are mixed. A Jordan block ``[[0, ν], [0, 0]]`` perturbed by ``δ``
     (the eigensolver's ``eps ||Ab||``) has eigenvalues ``±sqrt(ν δ)`` and an
@@ -712,12 +714,6 @@ def _check_continuous(sys) -> None:
         raise ValueError("simulate_foh needs a continuous-time model")
 
 
-def _balance(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(D^-1 A D, diag(D))``: scipy's diagonal balancing, without permutations."""
-    Ab, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    return Ab, scale
-
-
 def _singular(Ab: np.ndarray) -> bool:
     """Whether LAPACK's 1-norm condition estimate (``gecon`` on the LU factors) of ``Ab``
     puts its reciprocal below :data:`_SINGULAR_RCOND` (exactly singular included)."""
@@ -731,7 +727,7 @@ def _singular(Ab: np.ndarray) -> bool:
 def _paths(Ab: np.ndarray | None, method: str) -> tuple[str, ...]:
     """Propagations to try, in order, before the sequential one (always applicable).
 
-    ``Ab`` is the balanced state matrix (:func:`_balance`; None when ``A`` is empty or
+    ``Ab`` is the balanced state matrix (:func:`design.balance.balance`; None when ``A`` is empty or
     ``method`` is not "auto").
     "auto" tries "split" first when ``A`` is numerically singular
     (:func:`_singular`): free modes at the origin then make ``A`` defective and the
@@ -834,7 +830,7 @@ def _response(sys: tuple, t: np.ndarray, u: np.ndarray, x0: np.ndarray, return_s
         return method != "auto" or bound <= MODAL_ERROR_LIMIT * peak
 
     y, x, label, bound = None, None, "sequential", float("nan")
-    balanced = _balance(A) if method == "auto" and n else None
+    balanced = balance(A) if method == "auto" and n else None
     paths = list(_paths(None if balanced is None else balanced[0], method))
     while paths:
         path = paths.pop(0)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from arcsec.design.balance import balance
 from arcsec.design.lti import siso_abcd
 
 #: Zeros at or beyond this modulus (rad/s) count as infinite.
@@ -84,8 +85,7 @@ def transmission_zeros(sys) -> np.ndarray:
         If the system is not SISO.
     """
     A, B, C, D = siso_abcd(sys, "transmission_zeros")
-    _, (scale, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    a = A * scale[None, :] / scale[:, None]
+    a, scale = balance(A)
     b, c, d = B[:, 0] / scale, C[0] * scale, float(D[0, 0])
     eps = np.finfo(float).eps
     while True:
