@@ -72,10 +72,8 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from arcsec.design.balance import balance
 from arcsec.design.loops import PointingLoop, _wiring  # _wiring: the loop equations' matrices
-from arcsec.design.lti import rigid_tolerance
-from arcsec.design.schur import ordered_schur
+from arcsec.design.origin_split import split_origin
 
 STATIONARY = "stationary"
 RANDOM_WALK = "random walk"
@@ -193,59 +191,6 @@ def differentiated_input(A: np.ndarray, B: np.ndarray, C: np.ndarray) -> tuple:
 
 
 # --- free (origin) modes ---------------------------------------------------------------------
-
-@dataclass(frozen=True, eq=False)
-class OriginSplit:
-    """``A = T diag(F, R) T^-1`` with ``F`` holding the eigenvalues at the origin.
-
-    Attributes
-    ----------
-    T : numpy.ndarray
-        Similarity (n, n).
-    Tinv : numpy.ndarray
-        ``T^-1``.
-    nf : int
-        Number of eigenvalues at the origin.
-    F : numpy.ndarray
-        (nf, nf) origin block, 1/s.
-    R : numpy.ndarray
-        (n - nf, n - nf) block of the other eigenvalues, 1/s.
-    """
-
-    T: np.ndarray
-    Tinv: np.ndarray
-    nf: int
-    F: np.ndarray
-    R: np.ndarray
-
-
-def split_origin(A: np.ndarray) -> OriginSplit:
-    """Block-diagonalise ``A`` into its origin part and the rest.
-
-    Diagonal balancing, a real Schur form ordered with the eigenvalues of
-    modulus below :func:`design.lti.rigid_tolerance` first, and a Sylvester
-    solve that removes the coupling block.
-
-    Parameters
-    ----------
-    A : numpy.ndarray
-        State matrix, 1/s (n x n).
-
-    Returns
-    -------
-    OriginSplit
-        ``T``, ``T^-1`` and the two diagonal blocks.
-    """
-    n = A.shape[0]
-    Ab, scale = balance(A)
-    tol = rigid_tolerance(Ab)
-    S, Z, nf = ordered_schur(Ab, lambda lam: np.abs(lam) < tol)
-    X = scipy.linalg.solve_sylvester(S[:nf, :nf], -S[nf:, nf:], -S[:nf, nf:])
-    E, Einv = np.eye(n), np.eye(n)
-    E[:nf, nf:], Einv[:nf, nf:] = X, -X
-    return OriginSplit(T=scale[:, None] * (Z @ E), Tinv=(Einv @ Z.T) / scale[None, :], nf=nf,
-                       F=S[:nf, :nf], R=S[nf:, nf:])
-
 
 # --- covariance ------------------------------------------------------------------------------
 

@@ -62,7 +62,8 @@ import scipy.linalg
 
 from arcsec.design.balance import balance
 from arcsec.design.lti import abcd
-from arcsec.design.schur import ordered_schur, schur_eigenvectors
+from arcsec.design.origin_split import split_origin
+from arcsec.design.schur import schur_eigenvectors
 
 try:
     import control
@@ -93,7 +94,6 @@ _PHI_COEFFICIENTS = np.array([[1.0 / math.factorial(k + d) for k in range(_PHI_T
 _SINGULAR_RCOND = 1e-10
 _METHODS = ("auto", "modal", "sequential")
 #: Sylvester solver for quasi-triangular (real Schur form) coefficients: no Schur forms redone.
-_TRSYL = scipy.linalg.lapack.get_lapack_funcs("trsyl", dtype=np.float64)
 _GETRF, _GECON = scipy.linalg.lapack.get_lapack_funcs(("getrf", "gecon"), dtype=np.float64)
 
 
@@ -542,33 +542,19 @@ def _split_free(A: np.ndarray, B: np.ndarray, C: np.ndarray, x0: np.ndarray,
     worse), so ``||F||_1 > MODAL_COND_LIMIT^2 eps ||Ab||_1`` says the modal path
     of ``A`` would be rejected: ``jordan``, and the caller need not try it.
     """
-    from arcsec.design.lti import rigid_tolerance
-
-    Ab, scale = balanced
-    tol = rigid_tolerance(Ab)
-    T, Z, nf = ordered_schur(Ab, lambda lam: np.abs(lam) < tol)
-    n = A.shape[0]
-    T11, T12, T22 = T[:nf, :nf], T[:nf, nf:], T[nf:, nf:]
+    split = split_origin(A, balanced)
+    nf, n, T11 = split.nf, A.shape[0], split.F
     jordan = bool(np.linalg.norm(T11, 1) > MODAL_COND_LIMIT ** 2 * np.finfo(float).eps
-                  * np.linalg.norm(Ab, 1)) if nf else False
+                  * np.linalg.norm(balanced[0], 1)) if nf else False
     if nf == 0 or nf == n:
         return None, jordan
-    basis = _schur_modal_basis(T22)
+    basis = _schur_modal_basis(split.R)
     if basis.cond > MODAL_COND_LIMIT:
         return None, jordan
-    X, scale_x, info = _TRSYL(T11, T22, -T12, isgn=-1)  # T11 X - X T22 = -T12, both in Schur form
-    if info < 0:
-        raise RuntimeError(f"LAPACK trsyl rejected argument {-info}")
-    X = X / scale_x
-    # x = Tm w with Tm = diag(scale) Z [[I, X], [0, I]], w = Tinv x, formed blockwise.
-    Tm, Tinv = Z.copy(), Z.T.copy()
-    Tm[:, nf:] += Z[:, :nf] @ X
-    Tinv[:nf] -= X @ Z[:, nf:].T
-    Tm *= scale[:, None]
-    Tinv /= scale[None, :]
+    Tm, Tinv = split.T, split.Tinv
     Bw, Cw, w0 = Tinv @ B, C @ Tm, Tinv @ x0
     D0 = np.zeros((C.shape[0], B.shape[1]))
-    return _FreeSplit(Tm, nf, (T11, Bw[:nf], Cw[:, :nf], D0), (T22, Bw[nf:], Cw[:, nf:], D0),
+    return _FreeSplit(Tm, nf, (T11, Bw[:nf], Cw[:, :nf], D0), (split.R, Bw[nf:], Cw[:, nf:], D0),
                       basis, w0), jordan
 
 

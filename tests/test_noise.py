@@ -28,9 +28,9 @@ from arcsec.design.noise import (
     rpe_covariance,
     rpe_filter,
     rpe_filter_response,
-    split_origin,
     variance_spectrum,
 )
+from arcsec.design.origin_split import split_origin
 from arcsec.plants.ips.loops import calibrated, gimbal_loop
 from arcsec.plants.registry import build_plant, plant_params
 from arcsec.studies.ips.noise_model import (
