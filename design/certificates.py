@@ -37,7 +37,7 @@ import numpy as np
 import scipy.linalg
 
 from arcsec.design.balance import balance
-from arcsec.design.schur import reorder_schur, schur_eigenvalues
+from arcsec.design.schur import schur_by_distance
 
 
 @dataclass(frozen=True)
@@ -89,18 +89,10 @@ def flexible_schur(A: np.ndarray, n_rigid: int) -> tuple[np.ndarray, np.ndarray,
         eigenvalues are not separated from the flexible ones by the factor 100.
     """
     n = A.shape[0]
-    T, Z = scipy.linalg.schur(A, output="real")
-    moduli = np.abs(schur_eigenvalues(T))
-    mags = np.sort(moduli)
-    if n_rigid:
-        small, large = mags[n_rigid - 1], mags[n_rigid]
-        if large < 100 * small:
-            raise ValueError(f"free eigenvalues (|s| <= {small:.3g}) are not separated from "
-                             f"the flexible ones (|s| >= {large:.3g})")
-        threshold = math.sqrt(max(small, 1e-300) * large)
-    else:
-        threshold = -1.0
-    T, Z, sdim = reorder_schur(T, Z, moduli > threshold)
+    T, Z, sdim, mags = schur_by_distance(A, np.abs, n_rigid, nearest_first=False)
+    if n_rigid and mags[n_rigid] < 100 * mags[n_rigid - 1]:
+        raise ValueError(f"free eigenvalues (|s| <= {mags[n_rigid - 1]:.3g}) are not separated "
+                         f"from the flexible ones (|s| >= {mags[n_rigid]:.3g})")
     if sdim != n - n_rigid:
         raise ValueError(f"expected {n - n_rigid} flexible eigenvalues, the Schur form "
                          f"sorted {sdim}")

@@ -62,7 +62,7 @@ from arcsec.design.balance import balance
 from arcsec.design.loops import PointingLoop, free_eigenvalue_count, rate_position_integral, series
 from arcsec.design.lti import abcd, flexible_eigenvalues, rigid_tolerance
 from arcsec.design.margins import LoopMargins, loop_margins
-from arcsec.design.schur import reorder_schur, schur_eigenvalues
+from arcsec.design.schur import schur_by_distance
 from arcsec.design.timeresponse import ForceProfile, TimeResponse, simulate_profile
 
 #: Default largest spacing (s) of the output points within a sample period.
@@ -856,11 +856,7 @@ class QuantisationNoise:
 
 def _split_unit(A: np.ndarray, n_unit: int):
     """``A = Tf F Lf + Tr R Lr`` with F the ``n_unit`` eigenvalues nearest 1 (Schur, Sylvester)."""
-    T, Z = scipy.linalg.schur(A, output="real")
-    dist = np.abs(schur_eigenvalues(T) - 1.0)
-    d = np.sort(dist)
-    limit = math.sqrt(max(d[n_unit - 1], 1e-300) * d[n_unit]) if n_unit else -1.0
-    T, Z, nf = reorder_schur(T, Z, dist <= limit)
+    T, Z, nf, _ = schur_by_distance(A, lambda lam: np.abs(lam - 1.0), n_unit)
     if nf != n_unit:
         raise ValueError(f"could not separate {n_unit} eigenvalues at z = 1 (got {nf})")
     X = scipy.linalg.solve_sylvester(T[:nf, :nf], -T[nf:, nf:], -T[:nf, nf:])

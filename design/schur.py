@@ -12,6 +12,7 @@ eigenvalue); :func:`complex_schur` triangularises the 2x2 blocks.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -151,6 +152,52 @@ def ordered_schur(A: np.ndarray, first: Callable[[np.ndarray], np.ndarray]):
         raise np.linalg.LinAlgError("reordering the Schur form moved a leading eigenvalue "
                                     "out of the selection")
     return T, Z, sdim
+
+
+def schur_by_distance(A: np.ndarray, distance: Callable[[np.ndarray], np.ndarray], count: int,
+                      nearest_first: bool = True):
+    """Real Schur form with the ``count`` eigenvalues of smallest ``distance`` split off.
+
+    The split is at the geometric mean of the ``count``-th smallest distance and
+    the next one (e.g. the free eigenvalues of a loop, by modulus, or the
+    eigenvalues of a sampled loop at ``z = 1``, by ``|z - 1|``).
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        Real square matrix.
+    distance : callable
+        Complex eigenvalues (array) -> nonnegative distances (array).
+    count : int
+        How many eigenvalues count as near, ``0 <= count <= n``.
+    nearest_first : bool, optional
+        Lead with the near eigenvalues (True) or with the others (False).
+
+    Returns
+    -------
+    T, Z, sdim
+        As :func:`reorder_schur`: ``sdim`` leading eigenvalues selected (the near ones,
+        or the others).
+    distances : numpy.ndarray
+        Every eigenvalue's distance, sorted (for checks of the gap at ``count``).
+
+    Raises
+    ------
+    LinAlgError
+        (numpy.linalg) As :func:`reorder_schur`.
+    """
+    T, Z = scipy.linalg.schur(A, output="real")
+    dist = distance(schur_eigenvalues(T))
+    d = np.sort(dist)
+    if count == 0:
+        threshold = -np.inf
+    elif count == d.size:
+        threshold = np.inf
+    else:
+        threshold = math.sqrt(max(d[count - 1], 1e-300) * d[count])
+    near = dist <= threshold
+    T, Z, sdim = reorder_schur(T, Z, near if nearest_first else ~near)
+    return T, Z, sdim, d
 
 
 def complex_schur(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -15,6 +15,7 @@ from arcsec.design.schur import (
     complex_schur,
     ordered_schur,
     reorder_schur,
+    schur_by_distance,
     schur_eigenvalues,
     schur_eigenvectors,
 )
@@ -55,6 +56,26 @@ def test_ordered_schur_equals_the_sorted_lapack_form(n):
     lam = schur_eigenvalues(T)
     assert 0 < sdim < n
     assert np.all(np.abs(lam[:sdim]) < limit) and np.all(np.abs(lam[sdim:]) >= limit)
+
+
+@pytest.mark.parametrize("nearest_first", [True, False])
+def test_schur_by_distance_splits_the_nearest_eigenvalues(nearest_first):
+    """The rigid (Jordan) pair, at modulus ~sqrt(eps) in the random basis, and the slowest
+    mode (0.5 rad/s) are the 4 smallest by modulus: split off leading or trailing, with
+    A = Z T Z^T kept."""
+    n = 30
+    A = flexible(n, np.random.default_rng(1))
+    ref = np.sort(np.abs(np.linalg.eigvals(A)))
+    for count in (0, 4, n):
+        T, Z, sdim, d = schur_by_distance(A, np.abs, count, nearest_first=nearest_first)
+        assert np.allclose(Z @ T @ Z.T, A, rtol=0, atol=1e-12 * np.abs(A).max())
+        assert np.allclose(d, ref, rtol=1e-9, atol=1e-6)
+        near = np.abs(schur_eigenvalues(T))
+        lead, rest = (near[:sdim], near[sdim:])
+        assert sdim == (count if nearest_first else n - count)
+        if 0 < count < n:
+            small, large = (lead, rest) if nearest_first else (rest, lead)
+            assert small.max() < large.min()
 
 
 @pytest.mark.parametrize("n", [16, 40, 121])
