@@ -487,8 +487,8 @@ class _Samples:
 
 
 def _nearest(mu: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """For each eigenvalue of ``mu`` (1/s), the nearest of ``lam``."""
-    return lam[np.argmin(np.abs(lam[:, None] - mu[None, :]), axis=0)]
+    """For each eigenvalue of ``mu`` (1/s), the index of the nearest of ``lam``."""
+    return np.argmin(np.abs(lam[:, None] - mu[None, :]), axis=0)
 
 
 def _parabola(x0, x1, x2, y0, y1, y2):
@@ -517,7 +517,8 @@ def _probe_dips(samples: _Samples, centres) -> None:
     couples with the loop). Around each stable sample k of ``centres`` whose
     neighbours are evaluated and stable, every eigenvalue μ (``Im >= 0``) is
     followed to its nearest eigenvalue at k-1 and k+1, and a parabola in log p is
-    fitted to the three real parts. Where its maximum is suspect (:func:`_parabola`),
+    fitted to the three real parts. Where its maximum is suspect (:func:`_parabola`;
+    of the eigenvalues that follow the same two neighbours, the highest only),
     the maximum is searched by successive parabolic interpolation on that
     eigenvalue (followed by nearest neighbour, keeping the three highest points)
     for as long as the parabola stays suspect, at most :data:`_DIP_STEPS` steps, all
@@ -530,11 +531,17 @@ def _probe_dips(samples: _Samples, centres) -> None:
     for k in centres:
         if not (0 < k < len(x) - 1) or max(samples.value[k - 1:k + 2]) >= 0:
             continue
-        mu = samples.upper[k]
-        fm, f0, fp = (_nearest(mu, samples.upper[k + d]).real for d in (-1, 0, 1))
-        vertex, _, suspect = _parabola(x[k - 1], x[k], x[k + 1], fm, f0, fp)
+        mu, below, above = samples.upper[k], samples.upper[k - 1], samples.upper[k + 1]
+        i_lo, i_hi = _nearest(mu, below), _nearest(mu, above)
+        fm, f0, fp = below[i_lo].real, mu.real, above[i_hi].real
+        vertex, top, suspect = _parabola(x[k - 1], x[k], x[k + 1], fm, f0, fp)
         scale = 0.25 * min(x[k] - x[k - 1], x[k + 1] - x[k])
+        best = {}  # eigenvalues of k that follow the same pair of neighbours: the highest top
         for j in np.flatnonzero(suspect):
+            key = (i_lo[j], i_hi[j])
+            if key not in best or top[j] > top[best[key]]:
+                best[key] = j
+        for j in sorted(best.values()):
             points = [(x[k - 1], fm[j]), (x[k], f0[j]), (x[k + 1], fp[j])]
             searches.append([points, mu[j], vertex[j], scale])
     for _ in range(_DIP_STEPS):
@@ -545,7 +552,7 @@ def _probe_dips(samples: _Samples, centres) -> None:
         for (points, mu, xs, scale), (value, upper) in zip(searches, probed, strict=True):
             if value >= 0:
                 continue
-            mu = _nearest(np.array([mu]), upper)[0]
+            mu = upper[_nearest(np.array([mu]), upper)[0]]
             points = sorted(sorted(points + [(xs, mu.real)], key=lambda q: -q[1])[:3])
             (x0, y0), (x1, y1), (x2, y2) = points
             vertex, _, suspect = _parabola(x0, x1, x2, y0, y1, y2)
