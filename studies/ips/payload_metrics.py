@@ -17,9 +17,11 @@ and actuator constants):
 * ``neutral_hz``: the interface frequency below which the loop is unstable
   (neutral stability, :func:`design.stiffness.neutral_stiffness` on the
   interface that carries the payload, at constant damping ratio), searched
-  over ``neutral_range_hz`` on a geometric grid; NaN when the loop is stable
-  down to the bottom of the range, inf when unstable at its top. The
-  stiffness per axis is ``J (2 pi f)^2`` (N*m/rad).
+  over ``neutral_range_hz`` on a geometric grid of :data:`NEUTRAL_GRID` points
+  walked down from the top, with the dips between grid points probed for
+  islands of instability narrower than a grid step; NaN when the loop is stable
+  down to the bottom of the range, inf when unstable at its top. The stiffness
+  per axis is ``J (2 pi f)^2`` (N*m/rad).
 
 :func:`evaluate_chunk` evaluates a :class:`PayloadChunk` (one option, a run
 of consecutive payloads) into an ``xarray.Dataset`` over ``(option, payload)``
