@@ -133,10 +133,12 @@ def _neutral_rows() -> list[dict]:
     """Neutral stiffness of each option's nominal design: direct solve vs the former scan.
 
     Ours: :func:`design.stiffness.neutral_stiffness` with ``complete=False`` as
-    the sweep calls it (batched grid walked down from the top, Newton on the
+    the sweep calls it (batched grid walked down from the top, the dips between
+    grid points probed for narrower islands of instability, Newton on the
     critical eigenvalue). Baseline: the former method, a full scan of the
     spectral abscissa on the same grid with every sign change refined by
-    Brent's method (:func:`design.locus.imaginary_axis_crossings`, rtol 1e-9).
+    Brent's method (:func:`design.locus.imaginary_axis_crossings`, rtol 1e-9),
+    which does not probe.
     The accuracy is each against a fine bisection (1e-14) of the topmost sign
     change of a 400-point scan.
     """
