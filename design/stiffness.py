@@ -62,7 +62,8 @@ _SAME_EIGENVALUE = 1e-6
 #: Grid points per batched eigenvalue call when walking down from the top of the range.
 _DESCENT_BATCH = 6
 #: Successive parabolic steps at most when the dip of an eigenvalue's real part is probed,
-#: and the move (in units of a quarter of the smaller sample spacing, log p) that ends one.
+#: and the distance of a new vertex from the points it came from (in units of a quarter of
+#: the smaller sample spacing, log p) below which the search ends.
 _DIP_STEPS = 4
 _DIP_XTOL = 1e-3
 
@@ -537,6 +538,7 @@ def _probe_dips(samples: _Samples, centres) -> None:
         vertex, top, suspect = _parabola(x[k - 1], x[k], x[k + 1], fm, f0, fp)
         scale = 0.25 * min(x[k] - x[k - 1], x[k + 1] - x[k])
         best = {}  # eigenvalues of k that follow the same pair of neighbours: the highest top
+        suspect &= np.abs(vertex - x[k]) > _DIP_XTOL * scale  # not the sample itself
         for j in np.flatnonzero(suspect):
             key = (i_lo[j], i_hi[j])
             if key not in best or top[j] > top[best[key]]:
@@ -556,7 +558,7 @@ def _probe_dips(samples: _Samples, centres) -> None:
             points = sorted(sorted(points + [(xs, mu.real)], key=lambda q: -q[1])[:3])
             (x0, y0), (x1, y1), (x2, y2) = points
             vertex, _, suspect = _parabola(x0, x1, x2, y0, y1, y2)
-            if suspect and abs(vertex - xs) > _DIP_XTOL * scale:
+            if suspect and min(abs(vertex - x1), abs(vertex - xs)) > _DIP_XTOL * scale:
                 active.append([points, mu, float(vertex), scale])
         searches = active
 
